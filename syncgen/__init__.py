@@ -1,0 +1,19 @@
+"""syncgen: synchronized multi-axis motion controllers, from a YAML spec to verified C99.
+
+Library API (the CLI is a thin layer over it):
+    spec = syncgen.load_spec("specs/paper4_coupled_error.yaml")
+    d = syncgen.design(spec)
+    syncgen.build(spec, "generated")        # writes generated/<name>/
+    report = syncgen.verify(spec)           # checks with figures and verdicts
+    result = syncgen.simulate(spec)         # compiled validation simulation and its metrics
+"""
+
+__version__ = "0.1.0"
+
+from .errors import EnvironmentProblem, SpecError, SyncgenError  # noqa: E402
+from .spec import load as load_spec, loads as loads_spec  # noqa: E402
+from .design import design  # noqa: E402
+from .api import build, check_build, simulate, verify  # noqa: E402
+
+__all__ = ["__version__", "SyncgenError", "SpecError", "EnvironmentProblem", "load_spec", "loads_spec",
+           "design", "build", "check_build", "simulate", "verify"]

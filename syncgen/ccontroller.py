@@ -1,0 +1,90 @@
+"""The generated controller, compiled and called from Python (ctypes): for tests and for users'
+own plant models in the loop.
+
+    ctl = syncgen.ccontroller.load("generated/paper4")     # compiles <name>.c if needed
+    ctl.init(); status, tau = ctl.step(q, dq, ref, dref)
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import json
+import re
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .toolchain import PORTABLE, STRICT, compile_c
+
+_CACHE = Path(tempfile.gettempdir()) / "syncgen-ctypes"
+
+
+class Controller:
+    """One instance of a generated controller: a C state struct owned by this object."""
+
+    def __init__(self, lib: ctypes.CDLL, name: str, n: int, n_states: int, real: str):
+        self.name, self.n, self.n_states = name, n, n_states
+        self._ct = ctypes.c_float if real == "float" else ctypes.c_double
+        self.dtype = np.float32 if real == "float" else np.float64
+        ct = self._ct
+
+        class State(ctypes.Structure):
+            _fields_ = [("x", ct * n_states), ("started", ct * n_states), ("enabled", ct * n)]
+
+        self._State = State
+        self.state = State()
+        arr = np.ctypeslib.ndpointer(dtype=self.dtype, flags="C_CONTIGUOUS")
+        self._init = getattr(lib, f"{name}_init")
+        self._init.argtypes = [ctypes.POINTER(State)]
+        self._init.restype = None
+        self._step = getattr(lib, f"{name}_step")
+        self._step.argtypes = [ctypes.POINTER(State), arr, arr, arr, arr, arr]
+        self._step.restype = ctypes.c_int
+        self._enable = getattr(lib, f"{name}_set_tracking_enabled")
+        self._enable.argtypes = [ctypes.POINTER(State), ctypes.c_int, ctypes.c_int]
+        self._enable.restype = None
+        self._lib = lib
+        self.init()
+
+    def init(self) -> None:
+        self._init(ctypes.byref(self.state))
+
+    def step(self, q, dq, ref, dref) -> tuple[int, np.ndarray]:
+        args = [np.ascontiguousarray(v, dtype=self.dtype).reshape(self.n) for v in (q, dq, ref, dref)]
+        tau = np.zeros(self.n, dtype=self.dtype)
+        status = self._step(ctypes.byref(self.state), *args, tau)
+        return int(status), tau
+
+    def set_tracking_enabled(self, axis: int, enabled: bool) -> None:
+        self._enable(ctypes.byref(self.state), int(axis), int(bool(enabled)))
+
+    # the raw state, for tests that compare with the CasADi function
+    def get_state(self) -> dict[str, np.ndarray]:
+        return {f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("x", "started", "enabled")}
+
+    def set_state(self, x, started, enabled) -> None:
+        for field, value in (("x", x), ("started", started), ("enabled", enabled)):
+            arr = getattr(self.state, field)
+            for i, v in enumerate(np.asarray(value, dtype=float).ravel()):
+                arr[i] = v
+
+
+def load(build_dir: str | Path, cc: str | None = None) -> Controller:
+    """Compile (once per content) and load the controller in `build_dir` (a `syncgen build` output)."""
+    build_dir = Path(build_dir)
+    manifest = json.loads((build_dir / "manifest.json").read_text())
+    name = manifest["name"]
+    header = (build_dir / f"{name}.h").read_text()
+    n = int(re.search(rf"#define {name.upper()}_N_AXES (\d+)", header).group(1))
+    nx = int(re.search(rf"#define {name.upper()}_N_STATES (\d+)", header).group(1))
+    src = build_dir / f"{name}.c"
+    digest = hashlib.sha256(src.read_bytes() + header.encode() + (cc or "").encode()).hexdigest()[:16]
+    _CACHE.mkdir(parents=True, exist_ok=True)
+    lib_path = _CACHE / f"lib{name}-{digest}.so"
+    if not lib_path.exists():
+        tmp = lib_path.with_suffix(f".tmp{id(lib_path)}")
+        compile_c([src], tmp, cc=cc, flags=STRICT + PORTABLE + ("-O2", "-fPIC", "-shared", f"-I{build_dir}"))
+        tmp.replace(lib_path)
+    return Controller(ctypes.CDLL(str(lib_path)), name, n, nx, manifest["real"])

@@ -1,0 +1,115 @@
+"""C text of a CasADi SX function: straight-line C99 with typed literals and no runtime.
+
+CasADi's CodeGenerator emits `casadi_int` (long long), double-only math helpers and a work
+array API; a controller step wants none of that. This emitter walks the SX algorithm
+(`Function.instruction_*`) and writes one `const` local per operation, inputs and constants
+inlined, with `f`-suffixed literals and the `f` math functions when the real type is float.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+
+def real_literal(value: float, real: str) -> str:
+    """A C literal of `value` in type `real` ('double' or 'float'), exact round trip.
+
+    >>> real_literal(2500.0, "float"), real_literal(1e-5, "double"), real_literal(-0.5, "float")
+    ('2500.0f', '1e-05', '(-0.5f)')
+    """
+    value = float(value)
+    if not np.isfinite(value):
+        raise ValueError(f"non-finite constant {value} in the control law")
+    text = str(np.float32(value)) if real == "float" else repr(value)
+    if "e" not in text and "." not in text:
+        text += ".0"
+    if real == "float":
+        text += "f"
+    return f"({text})" if text.startswith("-") else text
+
+
+_BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",
+           ca.OP_LT: "{0} < {1}", ca.OP_LE: "{0} <= {1}", ca.OP_EQ: "{0} == {1}", ca.OP_NE: "{0} != {1}",
+           ca.OP_AND: "{0} && {1}", ca.OP_OR: "{0} || {1}"}
+_BOOLEAN = {ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR, ca.OP_NOT}
+_FUNC1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_SIN: "sin", ca.OP_COS: "cos",
+          ca.OP_TAN: "tan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_ATAN: "atan", ca.OP_FLOOR: "floor",
+          ca.OP_CEIL: "ceil", ca.OP_FABS: "fabs", ca.OP_ERF: "erf", ca.OP_SINH: "sinh", ca.OP_COSH: "cosh",
+          ca.OP_TANH: "tanh", ca.OP_LOG1P: "log1p", ca.OP_EXPM1: "expm1"}
+_FUNC2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax",
+          ca.OP_ATAN2: "atan2", ca.OP_COPYSIGN: "copysign", ca.OP_HYPOT: "hypot"}
+_ARITH = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV}
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """The C body of one function: statements that read the input arrays and write the outputs."""
+    body: str                 # C statements, indented by four spaces
+    operations: int           # arithmetic operations executed (+ - * / and negation)
+    calls: int                # math-library calls and comparisons
+
+
+def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, ctype: str,
+         prefix: str = "v") -> Kernel:
+    """Straight-line C for `fun`: input i is read as `inputs[i][k]`, output i written to `outputs[i][k]`."""
+    suffix = "f" if real == "float" else ""
+    zero, one, two = (real_literal(v, real) for v in (0.0, 1.0, 2.0))
+    regs: dict[int, str] = {}
+    lines: list[str] = []
+    ops = calls = 0
+    count = 0
+    for k in range(fun.n_instructions()):
+        op = fun.instruction_id(k)
+        out = fun.instruction_output(k)
+        arg = [regs.get(i, "") for i in fun.instruction_input(k)]
+        if op == ca.OP_INPUT:
+            i, nz = fun.instruction_input(k)
+            regs[out[0]] = f"{inputs[i]}[{nz}]"
+            continue
+        if op == ca.OP_CONST:
+            regs[out[0]] = real_literal(fun.instruction_constant(k), real)
+            continue
+        if op == ca.OP_ASSIGN:
+            regs[out[0]] = arg[0]
+            continue
+        if op == ca.OP_OUTPUT:
+            o, nz = out
+            lines.append(f"{outputs[o]}[{nz}] = {regs[fun.instruction_input(k)[0]]};")
+            continue
+        if op in _BINARY:
+            expr = _BINARY[op].format(*arg)
+        elif op == ca.OP_NEG:
+            expr = f"-{arg[0]}"
+        elif op == ca.OP_SQ:
+            expr = f"{arg[0]} * {arg[0]}"
+        elif op == ca.OP_TWICE:
+            expr = f"{two} * {arg[0]}"
+        elif op == ca.OP_INV:
+            expr = f"{one} / {arg[0]}"
+        elif op == ca.OP_NOT:
+            expr = f"!({arg[0]} != {zero})"
+        elif op == ca.OP_SIGN:
+            expr = f"({arg[0]} > {zero}) ? {one} : (({arg[0]} < {zero}) ? -{one} : {zero})"
+        elif op == ca.OP_IF_ELSE_ZERO:
+            expr = f"({arg[0]} != {zero}) ? {arg[1]} : {zero}"
+        elif op in _FUNC1:
+            expr = f"{_FUNC1[op]}{suffix}({arg[0]})"
+        elif op in _FUNC2:
+            expr = f"{_FUNC2[op]}{suffix}({arg[0]}, {arg[1]})"
+        else:
+            raise NotImplementedError(f"CasADi operation {op} has no C emitter")
+        if op in _BOOLEAN:
+            expr = f"({expr}) ? {one} : {zero}"
+        if op in _ARITH:
+            ops += 1
+        else:
+            calls += 1
+        name = f"{prefix}{count}"
+        count += 1
+        lines.append(f"const {ctype} {name} = {expr};")
+        regs[out[0]] = name
+    body = "\n".join("    " + line for line in lines)
+    return Kernel(body=body, operations=ops, calls=calls)

@@ -1,0 +1,187 @@
+"""Code generation: render the templates around the design's C kernel, write the folder atomically.
+
+Needs neither YAML nor CasADi: everything comes from the frozen `Design`. The templates only loop
+over values prepared here (`_context`).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import hashlib
+import json
+import math
+import os
+import shutil
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import jinja2
+
+from . import __version__
+from .cemit import real_literal
+from .design import Design
+from .errors import SyncgenError
+from .spec import Law, Mode
+
+COULOMB_WIDTH = 0.01   # rad/s: Coulomb friction is c tanh(w / COULOMB_WIDTH) in the simulation
+
+# (template, output file name pattern): the one table of outputs
+OUTPUTS = (
+    ("controller.h.j2", "{name}.h"),
+    ("controller.c.j2", "{name}.c"),
+    ("sim.c.j2", "{name}_sim.c"),
+    ("CMakeLists.txt.j2", "CMakeLists.txt"),
+)
+MANIFEST = "manifest.json"
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(resources.files("syncgen.templates"))),
+        undefined=jinja2.StrictUndefined, trim_blocks=True, lstrip_blocks=True,
+        keep_trailing_newline=True, autoescape=False)
+
+
+def _law_text(d: Design) -> str:
+    spec = d.spec
+    mode = spec.coupling.mode
+    error = {Mode.TRACKING: "e_z = q - ref (G = I)",
+             Mode.SYNC: "e_z = T (q - ref) (G = T)",
+             Mode.COUPLED_ERROR: "e_z = Omega (q - ref), Omega = I + alpha S T (G = Omega)",
+             Mode.COUPLED_CONTROL: "tracking loop on e = q - ref and sync loop on e_s = T e, "
+                                   "tau = A_n f_q + lambda A_n T^-1 f_s + tauhat"}[mode]
+    law = spec.control.law
+    psi = {Law.LINEAR: "K sigma", Law.SLIDING: "U sat(sigma / phi)" if law.boundary_layer else "U sign(sigma)",
+           Law.FINITE_TIME: "K |sigma|^rho sign(sigma)" + (", linear inside phi" if law.boundary_layer else "")}
+    dob = "with a disturbance observer per axis" if spec.dob_gain else "without disturbance observer"
+    return f"{error}; sigma = C e_z + de_z; Psi = {psi[law.type]}; {dob}."
+
+
+def _join(values, fmt=repr) -> str:
+    return ", ".join(fmt(float(v)) for v in values)
+
+
+def _context(d: Design) -> dict:
+    spec = d.spec
+    name, n, ts = spec.name, spec.n, spec.sample_time
+    sim = spec.simulation
+    plant = sim.plant
+    generation = hashlib.sha256(f"{__version__}:{d.casadi_version}:{spec.sha256}".encode()).hexdigest()[:8]
+    one, zero = real_literal(1.0, spec.real), real_literal(0.0, spec.real)
+    coupled_control = spec.coupling.mode is Mode.COUPLED_CONTROL
+    reenable = next((b for b in d.blocks if b.name == d.reenable_block), None)
+    if reenable is not None:
+        reenable_doc = "Re-enabling restarts that axis's tracking observer from a zero estimate (bumpless)."
+    else:
+        reenable_doc = ("In this mode the loop's observer keeps running while an axis is lost (it is fed the "
+                        "torque actually applied), so re-enabling restarts nothing.")
+    steps = int(round(sim.duration / ts))
+    record_every = max(1, int(round(sim.record_interval / ts)))
+    events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
+               "enabled": 1 if ev.tracking == "restored" else 0} for ev in sim.events]
+    velocity_filter = -math.expm1(-sim.sensors.bandwidth * ts) if sim.sensors.velocity == "filtered_difference" else 0
+    return {
+        "name": name, "upper": name.upper(), "version": __version__, "n": n, "n_states": d.n_states,
+        "spec_file": Path(spec.source).name, "sha256": spec.sha256, "generation": generation,
+        "real": spec.real, "mode_text": f"mode {spec.coupling.mode.value}"
+                                        + (f" (T = {spec.coupling.matrix_name})" if spec.coupling.matrix_name else ""),
+        "sample_time_text": f"{ts:g}", "sample_time_literal": real_literal(ts, spec.real),
+        "blocks": d.blocks, "one": one, "zero": zero,
+        "step_indent": " " * len(f"int {name}_step("), "law_indent": " " * len(f"static void {name}__law("),
+        "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
+        "law_text": _law_text(d),
+        "enable_scope": " (in coupled control: only its tracking loop's part)" if coupled_control else "",
+        "reenable_doc": reenable_doc, "reenable_offset": reenable.offset if reenable else None,
+        # validation simulation
+        "axes": [ax.name for ax in spec.axes], "ts": repr(ts), "steps": steps, "record_every": record_every,
+        "coulomb_width": repr(COULOMB_WIDTH),
+        "inertia": _join(ax.inertia * s for ax, s in zip(spec.axes, plant.inertia_scale)),
+        "viscous": _join(plant.viscous), "coulomb": _join(plant.coulomb), "load": _join(plant.load),
+        "step_torque": _join(plant.step_disturbance.torque if plant.step_disturbance else [0.0] * n),
+        "step_at": repr(plant.step_disturbance.at if plant.step_disturbance else -1.0),
+        "spring": repr(plant.coupling_stiffness),
+        "ref_value": _join(sim.reference.value), "ref_frequency": repr(sim.reference.frequency),
+        "counts_per_rad": repr(float(sim.sensors.encoder_counts_per_rad or 0.0)),
+        "velocity_filter": repr(float(velocity_filter)), "events": events,
+    }
+
+
+def render(d: Design) -> dict[str, bytes]:
+    """Every output file's name and bytes; the same design gives the same bytes."""
+    env = _environment()
+    ctx = _context(d)
+    files = {pattern.format(name=d.spec.name): env.get_template(template).render(ctx).encode("utf-8")
+             for template, pattern in OUTPUTS}
+    manifest = {
+        "syncgen": __version__, "casadi": d.casadi_version, "name": d.spec.name,
+        "spec": Path(d.spec.source).name, "spec_sha256": d.spec.sha256, "description": d.spec.description,
+        "mode": d.spec.coupling.mode.value, "n_axes": d.spec.n, "real": d.spec.real,
+        "sample_time": d.spec.sample_time, "step_operations": d.kernel.operations,
+        "step_other_operations": d.kernel.calls,
+        "files": {fname: hashlib.sha256(data).hexdigest() for fname, data in sorted(files.items())},
+    }
+    files[MANIFEST] = (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode("utf-8")
+    return files
+
+
+def stale_files(files: dict[str, bytes], target: Path) -> list[str]:
+    """Names of the files that differ from, are missing from, or are extra in `target`."""
+    out = []
+    for fname, data in sorted(files.items()):
+        path = target / fname
+        if not path.is_file() or path.read_bytes() != data:
+            out.append(fname)
+    if target.is_dir():
+        out += sorted(p.name for p in target.iterdir() if p.name not in files)
+    return out
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Atomically swap two directories (Linux renameat2 RENAME_EXCHANGE). False if unsupported."""
+    libc_name = ctypes.util.find_library("c")
+    if not libc_name:
+        return False
+    libc = ctypes.CDLL(libc_name, use_errno=True)
+    fn = getattr(libc, "renameat2", None)
+    if fn is None:
+        return False
+    AT_FDCWD, RENAME_EXCHANGE = -100, 2
+    rc = fn(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
+    return rc == 0
+
+
+def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
+    """Write `files` as the folder out_dir/name, replacing any previous one atomically.
+
+    The files go to a temporary sibling first; only when all are written and synced is it swapped
+    into place, so a failure or a kill at any point leaves the previous output whole."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    target = out_dir / name
+    if target.exists() and not target.is_dir():
+        raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.new-", dir=out_dir))
+    try:
+        for fname, data in files.items():
+            with open(tmp / fname, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+        os.chmod(tmp, 0o755)
+        if not target.exists():
+            os.rename(tmp, target)
+            return target
+        if _exchange(tmp, target):
+            shutil.rmtree(tmp)          # tmp now holds the previous output
+            return target
+        old = Path(tempfile.mkdtemp(prefix=f".{name}.old-", dir=out_dir))
+        os.rmdir(old)
+        os.rename(target, old)          # not atomic between these two renames: only where
+        os.rename(tmp, target)          # renameat2 is missing (non-Linux)
+        shutil.rmtree(old)
+        return target
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise

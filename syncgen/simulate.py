@@ -1,0 +1,79 @@
+"""The compiled validation simulation: build it in a scratch folder, run it, read its trace."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import codegen, metrics
+from .design import Design
+from .toolchain import PORTABLE, STRICT, compile_c
+
+
+@dataclass(frozen=True)
+class Trace:
+    t: np.ndarray          # (m,)
+    ref: np.ndarray        # (m, n)
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+    status: np.ndarray     # (m,)
+
+    @property
+    def e(self) -> np.ndarray:
+        return self.q - self.ref
+
+
+@dataclass(frozen=True)
+class SimResult:
+    trace: Trace
+    summary: dict          # from the simulation itself, computed at every sample
+    metrics: metrics.Metrics
+    csv: str
+
+
+def read_csv(text: str, n: int) -> Trace:
+    data = np.loadtxt(text.splitlines()[1:], delimiter=",", ndmin=2)
+    cols = [data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4)]
+    return Trace(data[:, 0], *cols, data[:, -1].astype(int))
+
+
+def compile_sim(d: Design, workdir: Path, files: dict[str, bytes] | None = None, cc: str | None = None,
+                opt: str = "-O2") -> Path:
+    """Write the build into `workdir` and compile the simulation there (strict flags)."""
+    files = files or codegen.render(d)
+    for fname, data in files.items():
+        (workdir / fname).write_bytes(data)
+    exe = workdir / f"{d.spec.name}_sim"
+    name = d.spec.name
+    compile_c([workdir / f"{name}_sim.c", workdir / f"{name}.c"], exe, cc=cc,
+              flags=STRICT + PORTABLE + (opt,))
+    return exe
+
+
+def run_sim(d: Design, exe: Path) -> SimResult:
+    csv_path = exe.with_suffix(".csv")
+    proc = subprocess.run([str(exe), str(csv_path)], capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the validation simulation failed ({proc.returncode}): {proc.stderr}")
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    text = csv_path.read_text()
+    trace = read_csv(text, d.spec.n)
+    sim = d.spec.simulation
+    first_event = sim.events[0].at if sim.events else None
+    band = d.spec.acceptance.steady_state_error_max
+    m = metrics.compute(trace.t, trace.e, [ax.name for ax in d.spec.axes], sim.reference.type == "constant",
+                        first_event, summary["max_abs_tau"], band=band)
+    return SimResult(trace, summary, m, text)
+
+
+def simulate(d: Design, cc: str | None = None) -> SimResult:
+    """Generate, compile and run the validation simulation of design `d`."""
+    with tempfile.TemporaryDirectory(prefix="syncgen-sim-") as tmp:
+        exe = compile_sim(d, Path(tmp), cc=cc)
+        return run_sim(d, exe)

@@ -1,0 +1,524 @@
+"""Spec format v1: YAML in, a frozen, fully checked `Spec` out.
+
+Every check names the YAML path (and line) of the value it rejects. The meaning, units, range
+and default of every key are documented in docs/spec.md; DESIGN.md's keys are a contract.
+"""
+
+from __future__ import annotations
+
+import difflib
+import enum
+import hashlib
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import SpecError
+from .yamlload import load_yaml
+
+FORMAT_VERSION = 1
+MAX_AXES = 256
+
+
+class Mode(str, enum.Enum):
+    TRACKING = "tracking"
+    SYNC = "sync"
+    COUPLED_ERROR = "coupled_error"
+    COUPLED_CONTROL = "coupled_control"
+    TASK = "task"
+    TASK_SYNC = "task_sync"
+    TASK_COUPLED_ERROR = "task_coupled_error"
+
+
+TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
+MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
+NAMED_MATRICES = ("hadamard", "common_difference")
+
+
+class Law(str, enum.Enum):
+    LINEAR = "linear"
+    SLIDING = "sliding"
+    FINITE_TIME = "finite_time"
+
+
+@dataclass(frozen=True)
+class Axis:
+    name: str
+    inertia: float                 # nominal a_k, kg m^2
+    torque_limit: float | None     # N m, None: unlimited
+
+
+@dataclass(frozen=True)
+class ConvergenceLaw:
+    type: Law
+    gain: tuple[float, ...]        # K (linear, finite_time) or U (sliding), per component
+    rho: float | None              # finite_time exponent, 0 < rho < 1
+    boundary_layer: tuple[float, ...] | None   # phi per component; None: none
+
+
+@dataclass(frozen=True)
+class Loop:
+    """One loop on a control error e_z: sigma = C e_z + de_z, observer gain L, law Psi."""
+    C: tuple[float, ...]
+    law: ConvergenceLaw
+    observer_gain: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Coupling:
+    mode: Mode
+    matrix: tuple[tuple[float, ...], ...] | None   # T, resolved to numbers
+    matrix_name: str | None                         # the named construction, if one was used
+    alpha: tuple[float, ...] | None
+    lam: float | None                               # the spec's `lambda`
+
+
+@dataclass(frozen=True)
+class StepDisturbance:
+    at: float
+    torque: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Plant:
+    inertia_scale: tuple[float, ...]
+    viscous: tuple[float, ...]
+    coulomb: tuple[float, ...]
+    coupling_stiffness: float
+    load: tuple[float, ...]
+    step_disturbance: StepDisturbance | None
+
+
+@dataclass(frozen=True)
+class Reference:
+    type: str                      # constant | sine
+    value: tuple[float, ...]       # constant: the value; sine: the amplitude
+    frequency: float               # Hz (sine)
+
+
+@dataclass(frozen=True)
+class Event:
+    at: float
+    axis: int
+    tracking: str                  # lost | restored
+
+
+@dataclass(frozen=True)
+class Sensors:
+    encoder_counts_per_rad: float | None
+    velocity: str                  # exact | filtered_difference
+    bandwidth: float               # rad/s of the velocity filter
+
+
+@dataclass(frozen=True)
+class Simulation:
+    duration: float
+    plant: Plant
+    reference: Reference
+    events: tuple[Event, ...]
+    sensors: Sensors
+    record_interval: float
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    settling_time_max: float | None
+    steady_state_error_max: float | None
+    sync_error_max: float | None
+    peak_error_max: float | None
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    description: str
+    sample_time: float
+    real: str
+    axes: tuple[Axis, ...]
+    dob_gain: tuple[float, ...] | None
+    coupling: Coupling
+    control: Loop
+    sync: Loop | None              # coupled_control: the sync loop
+    simulation: Simulation
+    acceptance: Acceptance
+    source: str                    # file name, for messages
+    sha256: str                    # of the spec file's bytes
+    lines: tuple[tuple[str, int], ...] = ()
+
+    @property
+    def n(self) -> int:
+        return len(self.axes)
+
+    def line_of(self, path: str) -> int | None:
+        return _nearest_line(dict(self.lines), path)
+
+
+# ----------------------------------------------------------------------------------------------
+# reading
+
+_IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto
+if inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
+void volatile while _Bool _Complex _Imaginary bool true false NULL main errno assert math""".split())
+MAX_IDENT = 31
+
+
+def _nearest_line(lines: dict[str, int], path: str) -> int | None:
+    while path:
+        if path in lines:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return None
+
+
+class _Ctx:
+    def __init__(self, lines: dict[str, int], source: str):
+        self.lines = lines
+        self.source = source
+
+    def error(self, path: str, message: str) -> SpecError:
+        return SpecError(message, path=path, line=_nearest_line(self.lines, path), source=self.source)
+
+
+def _fmt(value) -> str:
+    if isinstance(value, str):
+        return repr(value) if len(value) < 60 else repr(value[:57] + "...")
+    text = repr(value)
+    return text if len(text) < 60 else text[:57] + "..."
+
+
+class _Map:
+    """A YAML mapping being read: take keys one by one, then `done()` rejects the rest."""
+
+    def __init__(self, ctx: _Ctx, value, path: str, allowed: tuple[str, ...]):
+        if not isinstance(value, dict):
+            raise ctx.error(path or "(document)", f"must be a mapping of keys, got {_kind(value)}")
+        self.ctx, self.value, self.path, self.allowed = ctx, value, path, allowed
+        for key in value:
+            if key not in allowed:
+                near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
+                hint = f"; did you mean {near[0]!r}?" if near else f"; allowed keys: {', '.join(allowed)}"
+                raise ctx.error(self.sub(key), f"unknown key {_fmt(str(key))}{hint}")
+
+    def sub(self, key) -> str:
+        return f"{self.path}.{key}" if self.path else str(key)
+
+    def has(self, key: str) -> bool:
+        return key in self.value
+
+    def get(self, key: str, default=None):
+        return self.value.get(key, default)
+
+    def required(self, key: str):
+        if key not in self.value or self.value[key] is None:
+            raise self.ctx.error(self.sub(key), "is required")
+        return self.value[key]
+
+
+def _kind(value) -> str:
+    if value is None:
+        return "nothing (null)"
+    if isinstance(value, bool):
+        return f"a boolean ({value})"
+    if isinstance(value, (int, float)):
+        return f"a number ({value})"
+    if isinstance(value, str):
+        return f"a string ({_fmt(value)})"
+    if isinstance(value, list):
+        return "a list"
+    if isinstance(value, dict):
+        return "a mapping"
+    return type(value).__name__
+
+
+def _number(ctx: _Ctx, value, path: str, *, gt: float | None = None, ge: float | None = None,
+            lt: float | None = None, le: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ctx.error(path, f"must be a number, got {_kind(value)}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ctx.error(path, f"must be a finite number, got {value}")
+    if gt is not None and not value > gt:
+        raise ctx.error(path, f"must be > {gt:g}, got {value:g}")
+    if ge is not None and not value >= ge:
+        raise ctx.error(path, f"must be >= {ge:g}, got {value:g}")
+    if lt is not None and not value < lt:
+        raise ctx.error(path, f"must be < {lt:g}, got {value:g}")
+    if le is not None and not value <= le:
+        raise ctx.error(path, f"must be <= {le:g}, got {value:g}")
+    return value
+
+
+def _vector(ctx: _Ctx, value, path: str, n: int, **bounds) -> tuple[float, ...]:
+    """A scalar (broadcast to n) or a list of exactly n numbers."""
+    if isinstance(value, list):
+        if len(value) != n:
+            raise ctx.error(path, f"must be a scalar or a list of {n} numbers (one per axis), got {len(value)}")
+        return tuple(_number(ctx, v, f"{path}[{i}]", **bounds) for i, v in enumerate(value))
+    return (_number(ctx, value, path, **bounds),) * n
+
+
+def _identifier(ctx: _Ctx, value, path: str) -> str:
+    if not isinstance(value, str):
+        raise ctx.error(path, f"must be a name (a C identifier), got {_kind(value)}")
+    if not _IDENT.match(value):
+        raise ctx.error(path, f"must be a C identifier (a letter, then letters, digits or _), got {_fmt(value)}")
+    if len(value) > MAX_IDENT:
+        raise ctx.error(path, f"must be at most {MAX_IDENT} characters, got {len(value)}")
+    if value in C_KEYWORDS:
+        raise ctx.error(path, f"{value!r} is a C keyword or reserved name")
+    return value
+
+
+def _choice(ctx: _Ctx, value, path: str, choices) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise ctx.error(path, f"must be one of {', '.join(choices)}; got {_fmt(value)}")
+    return value
+
+
+# ----------------------------------------------------------------------------------------------
+
+def load(path: str | Path) -> Spec:
+    """Read and validate the spec file at `path`."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise SpecError(f"cannot read the spec: {exc.strerror}", source=str(path)) from None
+    return loads(data, source=str(path))
+
+
+def loads(data: bytes | str, source: str = "<spec>") -> Spec:
+    """Validate spec text (bytes are what is hashed, so pass bytes where you have them)."""
+    if isinstance(data, str):
+        data = data.encode("utf-8")
+    tree, lines = load_yaml(data, source)
+    ctx = _Ctx(lines, source)
+    return _read_spec(ctx, tree, hashlib.sha256(data).hexdigest())
+
+
+def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
+    top = _Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
+                               "disturbance_observer", "coupling", "task", "control", "simulation",
+                               "acceptance"))
+    version = top.required("syncgen")
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise ctx.error("syncgen", f"spec format version {_fmt(version)} is not known to this syncgen "
+                                   f"(it reads version {FORMAT_VERSION})")
+    name = _identifier(ctx, top.required("name"), "name")
+    description = top.get("description", "") or ""
+    if not isinstance(description, str):
+        raise ctx.error("description", f"must be text, got {_kind(description)}")
+    if len(description) > 4000:
+        raise ctx.error("description", "must be at most 4000 characters")
+    sample_time = _number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0)
+    real = _choice(ctx, top.get("real", "double"), "real", ("double", "float"))
+
+    axes = _read_axes(ctx, top.required("axes"))
+    n = len(axes)
+    dob = None
+    if top.get("disturbance_observer") is not None:
+        m = _Map(ctx, top.get("disturbance_observer"), "disturbance_observer", ("gain",))
+        dob = _vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0)
+
+    coupling = _read_coupling(ctx, top.required("coupling"), n)
+    if coupling.mode in TASK_MODES:
+        raise ctx.error("coupling.mode", f"{coupling.mode.value!r}: the operation-space (task) modes are not "
+                                         "implemented in this version of syncgen")
+    if top.has("task"):
+        raise ctx.error("task", f"applies only to the task modes, not to mode {coupling.mode.value!r}")
+
+    control_map = _Map(ctx, top.required("control"), "control", ("C", "law", "observer_gain", "sync"))
+    control = _read_loop(ctx, control_map.value, "control", n, defaults=None, allow_sync=True)
+    sync = None
+    if coupling.mode is Mode.COUPLED_CONTROL:
+        sync = _read_loop(ctx, control_map.get("sync") or {}, "control.sync", n, defaults=control)
+    elif control_map.has("sync"):
+        raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
+
+    simulation = _read_simulation(ctx, top.get("simulation") or {}, n, sample_time)
+    acceptance = _read_acceptance(ctx, top.get("acceptance") or {})
+    return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
+                dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
+                acceptance=acceptance, source=ctx.source, sha256=sha,
+                lines=tuple(sorted(ctx.lines.items())))
+
+
+def _read_axes(ctx: _Ctx, value) -> tuple[Axis, ...]:
+    if not isinstance(value, list):
+        raise ctx.error("axes", f"must be a list of axes, got {_kind(value)}")
+    if not 1 <= len(value) <= MAX_AXES:
+        raise ctx.error("axes", f"must hold 1 to {MAX_AXES} axes, got {len(value)}")
+    axes, seen = [], {}
+    for i, item in enumerate(value):
+        path = f"axes[{i}]"
+        m = _Map(ctx, item, path, ("name", "inertia", "torque_limit"))
+        name = _identifier(ctx, m.required("name"), f"{path}.name")
+        if name in seen:
+            raise ctx.error(f"{path}.name", f"{name!r} is already the name of axes[{seen[name]}]")
+        seen[name] = i
+        inertia = _number(ctx, m.required("inertia"), f"{path}.inertia", gt=0)
+        limit = m.get("torque_limit")
+        if limit is not None:
+            limit = _number(ctx, limit, f"{path}.torque_limit", gt=0)
+        axes.append(Axis(name, inertia, limit))
+    return tuple(axes)
+
+
+def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
+    m = _Map(ctx, value, "coupling", ("mode", "matrix", "alpha", "lambda"))
+    mode = Mode(_choice(ctx, m.required("mode"), "coupling.mode", [x.value for x in Mode]))
+    for key, modes in (("matrix", MATRIX_MODES), ("alpha", (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR)),
+                       ("lambda", (Mode.COUPLED_CONTROL,))):
+        if m.has(key) and mode not in modes:
+            raise ctx.error(f"coupling.{key}", f"does not apply to mode {mode.value!r} "
+                                               f"(only to {', '.join(x.value for x in modes)})")
+    matrix = matrix_name = alpha = lam = None
+    if mode in MATRIX_MODES:
+        matrix, matrix_name = _read_matrix(ctx, m.required("matrix"), "coupling.matrix", n)
+    if mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
+        alpha = _vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0)
+    if mode is Mode.COUPLED_CONTROL:
+        lam = _number(ctx, m.required("lambda"), "coupling.lambda", gt=0)
+    return Coupling(mode, matrix, matrix_name, alpha, lam)
+
+
+def named_matrix(name: str, n: int) -> tuple[tuple[float, ...], ...]:
+    """The named constructions: Sylvester `hadamard` (n a power of two), `common_difference`."""
+    if name == "hadamard":
+        h = [[1.0]]
+        while len(h) < n:
+            h = [row + row for row in h] + [row + [-x for x in row] for row in h]
+        return tuple(tuple(r) for r in h)
+    rows = [[1.0] * n]
+    for k in range(1, n):
+        row = [0.0] * n
+        row[k - 1], row[k] = 1.0, -1.0
+        rows.append(row)
+    return tuple(tuple(r) for r in rows)
+
+
+def _read_matrix(ctx: _Ctx, value, path: str, n: int):
+    if isinstance(value, str):
+        if value not in NAMED_MATRICES:
+            raise ctx.error(path, f"must be one of {', '.join(NAMED_MATRICES)} or an explicit list of {n} rows; "
+                                  f"got {_fmt(value)}")
+        if value == "hadamard" and n & (n - 1):
+            raise ctx.error(path, f"'hadamard' (Sylvester) needs a power-of-two number of axes, got {n}; "
+                                  "use 'common_difference' or an explicit matrix")
+        return named_matrix(value, n), value
+    if not isinstance(value, list):
+        raise ctx.error(path, f"must be one of {', '.join(NAMED_MATRICES)} or a list of {n} rows, got {_kind(value)}")
+    if len(value) != n:
+        raise ctx.error(path, f"must have {n} rows (one per axis), got {len(value)}")
+    rows = []
+    for i, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != n:
+            got = f"{len(row)} entries" if isinstance(row, list) else _kind(row)
+            raise ctx.error(f"{path}[{i}]", f"must be a row of {n} numbers, got {got}")
+        rows.append(tuple(_number(ctx, x, f"{path}[{i}][{j}]") for j, x in enumerate(row)))
+    return tuple(rows), None
+
+
+def _read_law(ctx: _Ctx, value, path: str, n: int) -> ConvergenceLaw:
+    if not isinstance(value, dict):
+        raise ctx.error(path, f"must be a mapping such as {{type: linear, K: 6.5}}, got {_kind(value)}")
+    kind = Law(_choice(ctx, value.get("type"), f"{path}.type", [x.value for x in Law]))
+    keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer"),
+            Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer")}[kind]
+    m = _Map(ctx, value, path, keys)
+    gain_key = "U" if kind is Law.SLIDING else "K"
+    gain = _vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0)
+    rho = None
+    if kind is Law.FINITE_TIME:
+        rho = _number(ctx, m.required("rho"), f"{path}.rho", gt=0, lt=1)
+    layer = None
+    if m.get("boundary_layer") is not None:
+        layer = _vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0)
+    return ConvergenceLaw(kind, gain, rho, layer)
+
+
+def _read_loop(ctx: _Ctx, value, path: str, n: int, defaults: Loop | None, allow_sync: bool = False) -> Loop:
+    keys = ("C", "law", "observer_gain") + (("sync",) if allow_sync else ())
+    m = _Map(ctx, value, path, keys)
+
+    def pick(key, reader):
+        if m.get(key) is not None or defaults is None:
+            return reader(m.required(key))
+        return getattr(defaults, key)
+
+    C = pick("C", lambda v: _vector(ctx, v, f"{path}.C", n, gt=0))
+    law = pick("law", lambda v: _read_law(ctx, v, f"{path}.law", n))
+    gain = pick("observer_gain", lambda v: _vector(ctx, v, f"{path}.observer_gain", n, gt=0))
+    return Loop(C, law, gain)
+
+
+def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
+    m = _Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval"))
+    duration = _number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
+    if duration / ts > 5e7:
+        raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
+    p = _Map(ctx, m.get("plant") or {}, "simulation.plant",
+             ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
+    step = None
+    if p.get("step_disturbance") is not None:
+        s = _Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
+        step = StepDisturbance(_number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
+                               _vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
+    plant = Plant(
+        inertia_scale=_vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0),
+        viscous=_vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
+        coulomb=_vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
+        coupling_stiffness=_number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
+        load=_vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
+        step_disturbance=step)
+
+    r = m.get("reference") or {"type": "constant", "value": 1.0}
+    if not isinstance(r, dict):
+        raise ctx.error("simulation.reference", f"must be a mapping, got {_kind(r)}")
+    rtype = _choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
+    if rtype == "constant":
+        rm = _Map(ctx, r, "simulation.reference", ("type", "value"))
+        reference = Reference("constant", _vector(ctx, rm.required("value"), "simulation.reference.value", n), 0.0)
+    else:
+        rm = _Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency"))
+        reference = Reference("sine", _vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n),
+                              _number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
+                                      lt=0.5 / ts))
+    events = []
+    raw_events = m.get("events") or []
+    if not isinstance(raw_events, list):
+        raise ctx.error("simulation.events", f"must be a list of events, got {_kind(raw_events)}")
+    for i, item in enumerate(raw_events):
+        path = f"simulation.events[{i}]"
+        e = _Map(ctx, item, path, ("at", "axis", "tracking"))
+        at = _number(ctx, e.required("at"), f"{path}.at", ge=0)
+        axis = e.required("axis")
+        if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
+            raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {_fmt(axis)}")
+        events.append(Event(at, axis, _choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
+    events.sort(key=lambda ev: ev.at)
+    s = _Map(ctx, m.get("sensors") or {}, "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
+    counts = s.get("encoder_counts_per_rad")
+    if counts is not None:
+        counts = _number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)
+    velocity = _choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
+    bandwidth = _number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0)
+    if s.has("bandwidth") and velocity != "filtered_difference":
+        raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
+    default_record = max(ts, min(1e-3, duration / 5000.0))
+    record = _number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0)
+    if record < ts:
+        raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
+    if duration / record > 2e6:
+        raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
+    return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record)
+
+
+def _read_acceptance(ctx: _Ctx, value) -> Acceptance:
+    keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
+    m = _Map(ctx, value, "acceptance", keys)
+    vals = [None if m.get(k) is None else _number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
+    return Acceptance(*vals)
