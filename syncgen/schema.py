@@ -1,0 +1,2 @@
+"""JSON Schema of spec format v1 (placeholder: filled in below)."""
+SCHEMA: dict = {}
