@@ -1,2 +1,100 @@
-"""JSON Schema of spec format v1 (placeholder: filled in below)."""
-SCHEMA: dict = {}
+"""JSON Schema (draft 2020-12) of spec format v1, for editors' completion and checking.
+
+The loader (spec.py) is the authority: it checks everything here and the semantics the schema
+cannot say (matrix dimensions against the number of axes, regularity, keys per mode).
+"""
+
+from __future__ import annotations
+
+POSITIVE = {"type": "number", "exclusiveMinimum": 0}
+NONNEGATIVE = {"type": "number", "minimum": 0}
+NUMBER = {"type": "number"}
+
+
+def _per_axis(item: dict, what: str) -> dict:
+    return {"description": f"{what}: a scalar (every axis) or one value per axis",
+            "oneOf": [item, {"type": "array", "items": item, "minItems": 1, "maxItems": 256}]}
+
+
+IDENT = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$", "maxLength": 31}
+
+LAW = {
+    "type": "object",
+    "required": ["type"],
+    "oneOf": [
+        {"properties": {"type": {"const": "linear"}, "K": _per_axis(POSITIVE, "K, 1/s")},
+         "required": ["K"], "additionalProperties": False},
+        {"properties": {"type": {"const": "sliding"}, "U": _per_axis(POSITIVE, "U, rad/s^2"),
+                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s")},
+         "required": ["U"], "additionalProperties": False},
+        {"properties": {"type": {"const": "finite_time"}, "K": _per_axis(POSITIVE, "K"),
+                        "rho": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
+                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s")},
+         "required": ["K", "rho"], "additionalProperties": False},
+    ],
+}
+
+LOOP_PROPS = {
+    "C": _per_axis(POSITIVE, "generalized error gain C, 1/s"),
+    "law": LAW,
+    "observer_gain": _per_axis(POSITIVE, "equivalent-control observer gain L, 1/s"),
+}
+
+SCHEMA: dict = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "syncgen spec, format 1",
+    "type": "object",
+    "required": ["syncgen", "name", "sample_time", "axes", "coupling", "control"],
+    "additionalProperties": False,
+    "properties": {
+        "syncgen": {"const": 1, "description": "spec format version"},
+        "name": {**IDENT, "description": "C identifier, prefix of every generated symbol"},
+        "description": {"type": "string", "maxLength": 4000},
+        "sample_time": {"type": "number", "exclusiveMinimum": 0, "maximum": 1, "description": "s"},
+        "real": {"enum": ["double", "float"], "default": "double"},
+        "axes": {"type": "array", "minItems": 1, "maxItems": 256, "items": {
+            "type": "object", "required": ["name", "inertia"], "additionalProperties": False,
+            "properties": {"name": IDENT, "inertia": {**POSITIVE, "description": "nominal a_k, kg m^2"},
+                           "torque_limit": {**POSITIVE, "description": "N m"}}}},
+        "disturbance_observer": {"type": "object", "required": ["gain"], "additionalProperties": False,
+                                 "properties": {"gain": _per_axis(POSITIVE, "DOB gain l, 1/s")}},
+        "coupling": {"type": "object", "required": ["mode"], "additionalProperties": False, "properties": {
+            "mode": {"enum": ["tracking", "sync", "coupled_error", "coupled_control", "task", "task_sync",
+                              "task_coupled_error"]},
+            "matrix": {"oneOf": [{"enum": ["hadamard", "common_difference"]},
+                                 {"type": "array", "items": {"type": "array", "items": NUMBER}}]},
+            "alpha": _per_axis(POSITIVE, "coupled-error weight"),
+            "lambda": {**POSITIVE, "description": "coupled-control weight of the sync loop"}}},
+        "task": {"type": "object", "description": "task modes (not implemented in this version)"},
+        "control": {"type": "object", "required": ["C", "law", "observer_gain"], "additionalProperties": False,
+                    "properties": {**LOOP_PROPS, "sync": {"type": "object", "additionalProperties": False,
+                                                          "properties": LOOP_PROPS}}},
+        "simulation": {"type": "object", "additionalProperties": False, "properties": {
+            "duration": {"type": "number", "exclusiveMinimum": 0, "maximum": 600, "default": 5},
+            "record_interval": POSITIVE,
+            "plant": {"type": "object", "additionalProperties": False, "properties": {
+                "inertia_scale": _per_axis(POSITIVE, "true / nominal inertia"),
+                "viscous": _per_axis(NONNEGATIVE, "N m s/rad"),
+                "coulomb": _per_axis(NONNEGATIVE, "N m"),
+                "coupling_stiffness": {**NONNEGATIVE, "description": "N m/rad, chain of neighbours"},
+                "load": _per_axis(NUMBER, "N m"),
+                "step_disturbance": {"type": "object", "required": ["at", "torque"], "additionalProperties": False,
+                                     "properties": {"at": NONNEGATIVE, "torque": _per_axis(NUMBER, "N m")}}}},
+            "reference": {"oneOf": [
+                {"type": "object", "required": ["type", "value"], "additionalProperties": False,
+                 "properties": {"type": {"const": "constant"}, "value": _per_axis(NUMBER, "rad")}},
+                {"type": "object", "required": ["type", "amplitude", "frequency"], "additionalProperties": False,
+                 "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(NUMBER, "rad"),
+                                "frequency": {**POSITIVE, "description": "Hz"}}}]},
+            "events": {"type": "array", "items": {
+                "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
+                "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},
+                               "tracking": {"enum": ["lost", "restored"]}}}},
+            "sensors": {"type": "object", "additionalProperties": False, "properties": {
+                "encoder_counts_per_rad": POSITIVE,
+                "velocity": {"enum": ["exact", "filtered_difference"], "default": "exact"},
+                "bandwidth": {**POSITIVE, "description": "rad/s", "default": 2000}}}}},
+        "acceptance": {"type": "object", "additionalProperties": False, "properties": {
+            k: POSITIVE for k in ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")}},
+    },
+}

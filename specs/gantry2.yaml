@@ -1,0 +1,21 @@
+syncgen: 1
+name: gantry2
+description: >
+  A gantry: two linear motors drive one beam. Coupled error with H2 keeps the beam square
+  (e1 - e2 -> 0) while both ends track. Units: m, m/s, N, kg (the equations are the same).
+sample_time: 1.0e-4                           # 10 kHz
+axes:
+  - {name: left, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N
+  - {name: right, inertia: 12.0, torque_limit: 800}
+disturbance_observer: {gain: 800}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control:
+  C: [40, 40]
+  law: {type: linear, K: 15}
+  observer_gain: 800
+simulation:
+  duration: 4
+  plant: {inertia_scale: [1.15, 0.9], viscous: 40, coulomb: 15, coupling_stiffness: 2.0e4,
+          load: [0, 0], step_disturbance: {at: 2.0, torque: [150, 0]}}
+  reference: {type: constant, value: [0.5, 0.5]}
+acceptance: {settling_time_max: 1.0, steady_state_error_max: 1.0e-5, sync_error_max: 1.0e-5}

@@ -1,0 +1,22 @@
+syncgen: 1
+name: paper4_sliding
+description: >
+  The paper's rig in coupled error with a sliding-mode convergence law U sat(sigma/phi): the
+  boundary layer phi keeps the law from chattering at the sample rate.
+sample_time: 28.5e-6
+axes:
+  - {name: q1, inertia: 1.0e-3, torque_limit: 10}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 10}
+  - {name: q3, inertia: 1.0e-3, torque_limit: 10}
+  - {name: q4, inertia: 1.0e-3, torque_limit: 10}
+disturbance_observer: {gain: 2500}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control:
+  C: [250, 100, 250, 330]
+  law: {type: sliding, U: 2000, boundary_layer: 50}
+  observer_gain: 2500
+simulation:
+  duration: 3
+  plant: {inertia_scale: [1.2, 0.85, 1.3, 0.9], viscous: 2.0e-3, coulomb: 0.02, coupling_stiffness: 0.05}
+  reference: {type: constant, value: [1, 2, 3, 4]}
+acceptance: {settling_time_max: 1.5, steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-3}
