@@ -1,0 +1,261 @@
+"""Independent black-box client of the generated controller.
+
+A user's view: write a spec, run ``syncgen build``, compile the generated ``<name>.c`` into a
+program of one's own (``tests/client/client.c``, strict C99, gcc and clang) and drive it on a
+plant of one's own (not syncgen's ``<name>_sim.c``). The client prints its measured figures
+as one JSON line and exits 0 only when every promise holds; this test checks the same
+promises again here so that a failure shows the numbers:
+
+* steady-state error below 1e-5 rad on every axis (max |e| over the last 0.5 s of 4 s);
+* ``|tau| <= torque_limit`` at every sample on every axis;
+* a bumpless start: the first-step torque is at most what the plain P-part of the law
+  (``K C e0``, in the mode's coordinates, mapped to torque) commands, far below the spike of a
+  start with the observers' internal states at zero (``(K + L) C e0``: about 1e3 N m for the
+  spec without torque limit), and within the torque limit over the first 10 samples;
+* coupled control survives losing axis 0's tracking controller at 2.51 s: every axis back
+  within 1e-3 rad by 6 s, the plant finite;
+* two instances are independent; a non-finite input gives a nonzero status, zero torque
+  and a byte-identical state.
+
+Only the C API of DESIGN.md ("Generated C API (contract)") and the keys of "Spec format v1"
+are used. The spec's gains are read here with plain PyYAML (not syncgen's loader) to work out
+the P-part and the spike.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+HERE = Path(__file__).resolve().parent
+CLIENT_DIR = HERE / "client"
+CLIENT_C = CLIENT_DIR / "client.c"
+SPEC_DIR = CLIENT_DIR / "specs"
+
+CFLAGS = ["-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O2"]
+
+SSE_MAX = 1e-5          # rad, max |e| over the last WINDOW s of DURATION s
+DURATION, WINDOW = 4.0, 0.5
+# coupled control: axis 0's tracking controller lost at 2.51 s; at 4 s a load step of 0.1 N m on
+# that axis, which only what remains of the controller (the sync loop) can bring back: without
+# it the check could not tell keeping the sync part from dropping all of the axis's feedback.
+LOSS = {"loss_at": 2.51, "loss_axis": 0, "loss_duration": 6.0, "loss_tol": 1e-3,
+        "step_at": 4.0, "step_torque": 0.1}
+
+# spec file stem -> constant reference, and whether to run the loss-of-tracking scenario
+CASES = {
+    "client_tracking": ([1.0, -1.5, 2.0, 3.0], False),
+    "client_sync": ([1.0, -1.5, 2.0, 3.0], False),
+    "client_coupled_error": ([1.0, -1.5, 2.0, 3.0], False),
+    "client_cc": ([1.0, -1.5, 2.0, 3.0], True),
+    "client_nolimit": ([1.5, -2.5, 3.5, 5.5], False),
+    "client_float3": ([1.0, -1.5, 2.0], False),
+}
+COMPILERS = ["gcc", "clang"]
+
+
+# ----------------------------------------------------------------------------- spec math
+def _vec(value, n):
+    a = np.asarray(value, dtype=float)
+    return np.full(n, float(a)) if a.ndim == 0 else a
+
+
+def _hadamard(n):
+    h = np.array([[1.0]])
+    while h.shape[0] < n:
+        h = np.block([[h, h], [h, -h]])
+    assert h.shape[0] == n, "hadamard needs a power of two"
+    return h
+
+
+def _common_difference(n):
+    t = np.zeros((n, n))
+    t[0, :] = 1.0
+    for k in range(1, n):
+        t[k, k - 1], t[k, k] = 1.0, -1.0
+    return t
+
+
+def _matrix(coupling, n):
+    m = coupling.get("matrix")
+    if m is None:
+        return np.eye(n)
+    if m == "hadamard":
+        return _hadamard(n)
+    if m == "common_difference":
+        return _common_difference(n)
+    return np.asarray(m, dtype=float)
+
+
+def _loop_first_torque(a, g, c, k, l, e0, extra_gain=0.0):
+    """Torque of one loop on e_z = G e at the first sample from rest: f = -(K + x) sigma with
+    sigma = C G e0, tau = A_n G^-1 f, where x = 0 for a bumpless start and x = L when the
+    observer's internal state starts at zero (fhat(0) = -L sigma(0))."""
+    sigma = c * (g @ e0)
+    f = -(k + extra_gain * l) * sigma
+    return a * np.linalg.solve(g, f)
+
+
+def first_step_figures(spec, ref):
+    """Per axis: |tau| of the plain P-part at the first sample, and |tau| of a start that is
+    not bumpless (observer states at zero), both from rest at q = 0 (the disturbance
+    observer's estimate is zero at rest either way)."""
+    n = len(spec["axes"])
+    a = np.array([ax["inertia"] for ax in spec["axes"]], dtype=float)
+    e0 = -np.asarray(ref, dtype=float)
+    coupling = spec["coupling"]
+    mode = coupling["mode"]
+    ctl = spec["control"]
+    t = _matrix(coupling, n)
+
+    def gains(loop):
+        return (_vec(loop["C"], n), _vec(loop["law"]["K"], n), _vec(loop["observer_gain"], n))
+
+    c, k, l = gains(ctl)
+    if mode == "tracking":
+        loops = [(np.eye(n), c, k, l, 1.0)]
+    elif mode == "sync":
+        loops = [(t, c, k, l, 1.0)]
+    elif mode == "coupled_error":
+        s = np.diag(np.sign(np.diag(t)))
+        alpha = _vec(coupling["alpha"], n)
+        omega = np.eye(n) + np.diag(alpha) @ s @ t
+        loops = [(omega, c, k, l, 1.0)]
+    elif mode == "coupled_control":
+        sync = dict(ctl)
+        sync.update(ctl.get("sync", {}))
+        cs, ks, ls = gains(sync)
+        loops = [(np.eye(n), c, k, l, 1.0), (t, cs, ks, ls, float(coupling["lambda"]))]
+    else:  # pragma: no cover - the client covers joint-space modes
+        raise ValueError(mode)
+    p_part = sum(w * _loop_first_torque(a, g, cc, kk, ll, e0) for g, cc, kk, ll, w in loops)
+    spike = sum(w * _loop_first_torque(a, g, cc, kk, ll, e0, 1.0) for g, cc, kk, ll, w in loops)
+    return np.abs(p_part), np.abs(spike)
+
+
+# ----------------------------------------------------------------------------- build & run
+def _syncgen():
+    """The `syncgen` console script of the interpreter running the tests (else the PATH's)."""
+    beside = Path(sys.executable).parent / "syncgen"
+    if beside.exists():
+        return str(beside)
+    found = shutil.which("syncgen")
+    if found is None:
+        pytest.skip("syncgen console script not found")
+    return found
+
+
+@pytest.fixture(scope="module")
+def builds(tmp_path_factory):
+    cache = {}
+
+    def get(stem):
+        if stem not in cache:
+            out = tmp_path_factory.mktemp(f"gen_{stem}")
+            proc = subprocess.run([_syncgen(), "build", str(SPEC_DIR / f"{stem}.yaml"), "-o", str(out)],
+                                  capture_output=True, text=True, timeout=120)
+            assert proc.returncode == 0, f"syncgen build {stem} failed:\n{proc.stdout}\n{proc.stderr}"
+            spec = yaml.safe_load((SPEC_DIR / f"{stem}.yaml").read_text())
+            cache[stem] = (out / spec["name"], spec)
+        return cache[stem]
+
+    return get
+
+
+def compile_client(cc, build_dir, name, exe):
+    upper = name.upper()
+    cmd = [cc, *CFLAGS, "-I", str(build_dir), f'-DHDR="{name}.h"', f"-DPFX={name}", f"-DUPFX={upper}",
+           str(CLIENT_C), str(build_dir / f"{name}.c"), "-lm", "-o", str(exe)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout}\n{proc.stderr}"
+
+
+def _csv(v):
+    return ",".join(repr(float(x)) for x in v)
+
+
+@pytest.mark.parametrize("cc", COMPILERS)
+@pytest.mark.parametrize("stem", sorted(CASES))
+def test_client(stem, cc, builds, tmp_path):
+    if shutil.which(cc) is None:
+        pytest.fail(f"{cc} is not installed: the client is compiled with gcc and clang")
+    build_dir, spec = builds(stem)
+    name = spec["name"]
+    ref, with_loss = CASES[stem]
+    n = len(spec["axes"])
+    assert len(ref) == n
+    limits = [ax.get("torque_limit") for ax in spec["axes"]]
+    has_limit = all(x is not None for x in limits)
+    assert has_limit or all(x is None for x in limits), "client specs limit all axes or none"
+    p_part, spike = first_step_figures(spec, ref)
+
+    exe = tmp_path / f"client_{name}_{cc}"
+    compile_client(cc, build_dir, name, exe)
+    args = [f"inertia={_csv(ax['inertia'] for ax in spec['axes'])}", f"ref={_csv(ref)}",
+            f"p0={_csv(p_part)}", f"spike={_csv(spike)}", f"duration={DURATION}", f"window={WINDOW}",
+            f"sse_max={SSE_MAX}"]
+    if has_limit:
+        args.append(f"limit={_csv(limits)}")
+    if with_loss:
+        args += [f"{k}={v}" for k, v in LOSS.items()]
+    proc = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60)
+    assert proc.returncode in (0, 1), f"client crashed or misused (rc {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert lines, proc.stdout + proc.stderr
+    r = json.loads(lines[-1])
+    print(f"\n{stem} [{cc}]: {json.dumps(r)}")
+
+    # convergence on the client's plant
+    assert r["finite"] and r["bad_status"] == 0, r
+    sse = r["steady_state_error"]
+    assert max(sse) < SSE_MAX, f"steady-state error per axis {sse} (limit {SSE_MAX})"
+
+    # torque limit at every sample
+    if has_limit:
+        assert r["limit_violations"] == 0, f"{r['limit_violations']} samples above the limit; max {r['max_abs_tau']}"
+        for k in range(n):
+            assert r["max_abs_tau"][k] <= limits[k], (k, r["max_abs_tau"], limits)
+            assert r["first10_max_abs_tau"][k] <= limits[k], (k, r["first10_max_abs_tau"], limits)
+
+    # bumpless start
+    first = [abs(x) for x in r["first_tau"]]
+    for k in range(n):
+        assert first[k] <= p_part[k] * (1 + r["rel_tol"]) + 1e-12, f"axis {k}: first torque {first[k]} > P-part {p_part[k]}"
+        assert first[k] <= spike[k] / 20, f"axis {k}: first torque {first[k]} not far below the spike {spike[k]}"
+    assert max(first) <= max(spike) / 50, f"first torque {first} not far below the spike {list(spike)}"
+    if not has_limit:
+        # the scenario is the one DESIGN.md warns about: ~1e3 N m without a bumpless start
+        assert max(spike) >= 1e3, spike
+        # the first 10 samples stay at the P-part's level: the disturbance observer adds the
+        # x1.25 true inertia and the friction and load (< 0.1 N m) within about 1 ms
+        for k in range(n):
+            assert r["first10_max_abs_tau"][k] <= 1.5 * p_part[k], (k, r["first10_max_abs_tau"], list(p_part))
+
+    # losing axis 0's tracking controller (coupled control)
+    if with_loss:
+        loss = r["loss"]
+        assert loss["finite"] and loss["bad_status"] == 0, loss
+        assert max(loss["final_error"]) < LOSS["loss_tol"], f"errors at {LOSS['loss_duration']} s: {loss['final_error']}"
+        assert max(loss["tail_error"]) < LOSS["loss_tol"], f"errors over the last {WINDOW} s: {loss['tail_error']}"
+        if has_limit:
+            assert loss["limit_violations"] == 0, loss
+
+    if spec.get("real") == "float":
+        assert r["real_bytes"] == 4, r["real_bytes"]
+
+    # instances and non-finite input
+    assert r["independent"], r
+    assert r["nonfinite_cases"] >= 2 * (12 * n + 1) and r["nonfinite_failures"] == 0, r
+    assert r["overflow_failures"] == 0, r
+    assert r["resume_identical"] and r["fresh_start_kept"] and r["out_of_range_ignored"], r
+
+    assert proc.returncode == 0 and r["failures"] == 0, r["failed"]
+    assert math.isfinite(r["sync_error"])
