@@ -15,10 +15,13 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import SpecError
-from .yamlload import load_yaml
+from .yamlload import MAX_BYTES, load_yaml
 
 FORMAT_VERSION = 1
 MAX_AXES = 256
+# Magnitude of a controller parameter (the numbers that become constants of the generated C), unless 0:
+# beyond it a value is a unit mistake, and its reciprocal or powers overflow (float's range is 1e-38..3e38).
+PARAM_RANGE = (1e-12, 1e12)
 
 
 class Mode(str, enum.Enum):
@@ -157,7 +160,7 @@ class Spec:
 # ----------------------------------------------------------------------------------------------
 # reading
 
-_IDENT = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")     # used with fullmatch: `$` would let "q1\n" through
 C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto
 if inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
 void volatile while _Bool _Complex _Imaginary bool true false NULL main errno assert math""".split())
@@ -211,6 +214,11 @@ class _Map:
     def get(self, key: str, default=None):
         return self.value.get(key, default)
 
+    def optional(self, key: str, default):
+        """The value, or `default` when the key is absent or null (but not when it is 0, [] or '')."""
+        value = self.value.get(key)
+        return default if value is None else value
+
     def required(self, key: str):
         if key not in self.value or self.value[key] is None:
             raise self.ctx.error(self.sub(key), "is required")
@@ -234,12 +242,20 @@ def _kind(value) -> str:
 
 
 def _number(ctx: _Ctx, value, path: str, *, gt: float | None = None, ge: float | None = None,
-            lt: float | None = None, le: float | None = None) -> float:
+            lt: float | None = None, le: float | None = None, param: bool = False) -> float:
+    """A finite number within the bounds. `param`: a controller parameter, which becomes a constant
+    of the generated C: unless 0, its magnitude must lie within PARAM_RANGE."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ctx.error(path, f"must be a number, got {_kind(value)}")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:               # an integer beyond the range of a double
+        value = math.copysign(math.inf, value)
     if not math.isfinite(value):
         raise ctx.error(path, f"must be a finite number, got {value}")
+    if param and value != 0 and not PARAM_RANGE[0] <= abs(value) <= PARAM_RANGE[1]:
+        raise ctx.error(path, f"magnitude must lie within {PARAM_RANGE[0]:g} to {PARAM_RANGE[1]:g} (SI units), "
+                              f"got {value:g}")
     if gt is not None and not value > gt:
         raise ctx.error(path, f"must be > {gt:g}, got {value:g}")
     if ge is not None and not value >= ge:
@@ -263,7 +279,7 @@ def _vector(ctx: _Ctx, value, path: str, n: int, **bounds) -> tuple[float, ...]:
 def _identifier(ctx: _Ctx, value, path: str) -> str:
     if not isinstance(value, str):
         raise ctx.error(path, f"must be a name (a C identifier), got {_kind(value)}")
-    if not _IDENT.match(value):
+    if not _IDENT.fullmatch(value):
         raise ctx.error(path, f"must be a C identifier (a letter, then letters, digits or _), got {_fmt(value)}")
     if len(value) > MAX_IDENT:
         raise ctx.error(path, f"must be at most {MAX_IDENT} characters, got {len(value)}")
@@ -274,7 +290,8 @@ def _identifier(ctx: _Ctx, value, path: str) -> str:
 
 def _choice(ctx: _Ctx, value, path: str, choices) -> str:
     if not isinstance(value, str) or value not in choices:
-        raise ctx.error(path, f"must be one of {', '.join(choices)}; got {_fmt(value)}")
+        got = _fmt(value) if isinstance(value, str) else _kind(value)
+        raise ctx.error(path, f"must be one of {', '.join(choices)}; got {got}")
     return value
 
 
@@ -284,9 +301,12 @@ def load(path: str | Path) -> Spec:
     """Read and validate the spec file at `path`."""
     path = Path(path)
     try:
-        data = path.read_bytes()
+        with path.open("rb") as f:
+            data = f.read(MAX_BYTES + 1)    # bounded: the spec might be /dev/zero or a huge file
     except OSError as exc:
         raise SpecError(f"cannot read the spec: {exc.strerror}", source=str(path)) from None
+    if len(data) > MAX_BYTES:
+        raise SpecError(f"file is more than {MAX_BYTES} bytes; a spec may be at most {MAX_BYTES}", source=str(path))
     return loads(data, source=str(path))
 
 
@@ -308,12 +328,12 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
         raise ctx.error("syncgen", f"spec format version {_fmt(version)} is not known to this syncgen "
                                    f"(it reads version {FORMAT_VERSION})")
     name = _identifier(ctx, top.required("name"), "name")
-    description = top.get("description", "") or ""
+    description = top.optional("description", "")
     if not isinstance(description, str):
         raise ctx.error("description", f"must be text, got {_kind(description)}")
     if len(description) > 4000:
         raise ctx.error("description", "must be at most 4000 characters")
-    sample_time = _number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0)
+    sample_time = _number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0, param=True)
     real = _choice(ctx, top.get("real", "double"), "real", ("double", "float"))
 
     axes = _read_axes(ctx, top.required("axes"))
@@ -321,7 +341,7 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
     dob = None
     if top.get("disturbance_observer") is not None:
         m = _Map(ctx, top.get("disturbance_observer"), "disturbance_observer", ("gain",))
-        dob = _vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0)
+        dob = _vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0, param=True)
 
     coupling = _read_coupling(ctx, top.required("coupling"), n)
     if coupling.mode in TASK_MODES:
@@ -334,12 +354,12 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
     control = _read_loop(ctx, control_map.value, "control", n, defaults=None, allow_sync=True)
     sync = None
     if coupling.mode is Mode.COUPLED_CONTROL:
-        sync = _read_loop(ctx, control_map.get("sync") or {}, "control.sync", n, defaults=control)
+        sync = _read_loop(ctx, control_map.optional("sync", {}), "control.sync", n, defaults=control)
     elif control_map.has("sync"):
         raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
 
-    simulation = _read_simulation(ctx, top.get("simulation") or {}, n, sample_time)
-    acceptance = _read_acceptance(ctx, top.get("acceptance") or {})
+    simulation = _read_simulation(ctx, top.optional("simulation", {}), n, sample_time)
+    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}))
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
@@ -359,10 +379,10 @@ def _read_axes(ctx: _Ctx, value) -> tuple[Axis, ...]:
         if name in seen:
             raise ctx.error(f"{path}.name", f"{name!r} is already the name of axes[{seen[name]}]")
         seen[name] = i
-        inertia = _number(ctx, m.required("inertia"), f"{path}.inertia", gt=0)
+        inertia = _number(ctx, m.required("inertia"), f"{path}.inertia", gt=0, param=True)
         limit = m.get("torque_limit")
         if limit is not None:
-            limit = _number(ctx, limit, f"{path}.torque_limit", gt=0)
+            limit = _number(ctx, limit, f"{path}.torque_limit", gt=0, param=True)
         axes.append(Axis(name, inertia, limit))
     return tuple(axes)
 
@@ -379,9 +399,9 @@ def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
     if mode in MATRIX_MODES:
         matrix, matrix_name = _read_matrix(ctx, m.required("matrix"), "coupling.matrix", n)
     if mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
-        alpha = _vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0)
+        alpha = _vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0, param=True)
     if mode is Mode.COUPLED_CONTROL:
-        lam = _number(ctx, m.required("lambda"), "coupling.lambda", gt=0)
+        lam = _number(ctx, m.required("lambda"), "coupling.lambda", gt=0, param=True)
     return Coupling(mode, matrix, matrix_name, alpha, lam)
 
 
@@ -418,7 +438,7 @@ def _read_matrix(ctx: _Ctx, value, path: str, n: int):
         if not isinstance(row, list) or len(row) != n:
             got = f"{len(row)} entries" if isinstance(row, list) else _kind(row)
             raise ctx.error(f"{path}[{i}]", f"must be a row of {n} numbers, got {got}")
-        rows.append(tuple(_number(ctx, x, f"{path}[{i}][{j}]") for j, x in enumerate(row)))
+        rows.append(tuple(_number(ctx, x, f"{path}[{i}][{j}]", param=True) for j, x in enumerate(row)))
     return tuple(rows), None
 
 
@@ -430,13 +450,13 @@ def _read_law(ctx: _Ctx, value, path: str, n: int) -> ConvergenceLaw:
             Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer")}[kind]
     m = _Map(ctx, value, path, keys)
     gain_key = "U" if kind is Law.SLIDING else "K"
-    gain = _vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0)
+    gain = _vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0, param=True)
     rho = None
     if kind is Law.FINITE_TIME:
         rho = _number(ctx, m.required("rho"), f"{path}.rho", gt=0, lt=1)
     layer = None
     if m.get("boundary_layer") is not None:
-        layer = _vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0)
+        layer = _vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0, param=True)
     return ConvergenceLaw(kind, gain, rho, layer)
 
 
@@ -449,9 +469,9 @@ def _read_loop(ctx: _Ctx, value, path: str, n: int, defaults: Loop | None, allow
             return reader(m.required(key))
         return getattr(defaults, key)
 
-    C = pick("C", lambda v: _vector(ctx, v, f"{path}.C", n, gt=0))
+    C = pick("C", lambda v: _vector(ctx, v, f"{path}.C", n, gt=0, param=True))
     law = pick("law", lambda v: _read_law(ctx, v, f"{path}.law", n))
-    gain = pick("observer_gain", lambda v: _vector(ctx, v, f"{path}.observer_gain", n, gt=0))
+    gain = pick("observer_gain", lambda v: _vector(ctx, v, f"{path}.observer_gain", n, gt=0, param=True))
     return Loop(C, law, gain)
 
 
@@ -460,7 +480,7 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
     duration = _number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
     if duration / ts > 5e7:
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
-    p = _Map(ctx, m.get("plant") or {}, "simulation.plant",
+    p = _Map(ctx, m.optional("plant", {}), "simulation.plant",
              ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
     step = None
     if p.get("step_disturbance") is not None:
@@ -475,7 +495,7 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
         load=_vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
         step_disturbance=step)
 
-    r = m.get("reference") or {"type": "constant", "value": 1.0}
+    r = m.optional("reference", {"type": "constant", "value": 1.0})
     if not isinstance(r, dict):
         raise ctx.error("simulation.reference", f"must be a mapping, got {_kind(r)}")
     rtype = _choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
@@ -488,7 +508,7 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
                               _number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
                                       lt=0.5 / ts))
     events = []
-    raw_events = m.get("events") or []
+    raw_events = m.optional("events", [])
     if not isinstance(raw_events, list):
         raise ctx.error("simulation.events", f"must be a list of events, got {_kind(raw_events)}")
     for i, item in enumerate(raw_events):
@@ -500,7 +520,7 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
             raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {_fmt(axis)}")
         events.append(Event(at, axis, _choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
     events.sort(key=lambda ev: ev.at)
-    s = _Map(ctx, m.get("sensors") or {}, "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
+    s = _Map(ctx, m.optional("sensors", {}), "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
     counts = s.get("encoder_counts_per_rad")
     if counts is not None:
         counts = _number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)

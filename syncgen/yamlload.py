@@ -1,9 +1,10 @@
 """Strict YAML reading: plain data, every value's line, no surprises.
 
 PyYAML alone would silently keep the last of two duplicate keys, read `1e-4` as a string (YAML
-1.1), expand an alias bomb into gigabytes, and build Python objects from tags. This reader
-composes the node tree, refuses anchors/aliases, tags and duplicate keys, and returns plain
-dicts, lists and scalars together with a map from YAML path (`axes[2].inertia`) to line number.
+1.1), expand an alias bomb into gigabytes, build Python objects from tags, and recurse once per
+nesting level. This reader builds the tree itself from the parser's events, refuses anchors,
+aliases, tags, merge keys, duplicate keys and deep nesting, and returns plain dicts, lists and
+scalars together with a map from YAML path (`axes[2].inertia`) to line number.
 """
 
 from __future__ import annotations
@@ -24,14 +25,15 @@ _FLOAT = re.compile(r"""^[-+]?(?:
 _INT = re.compile(r"^[-+]?[0-9]+$")
 
 
-class _Loader(yaml.SafeLoader):
-    pass
+# libyaml's C parser when PyYAML has it (a 1 MiB file parses in well under a second; the pure-Python
+# parser takes several). Only the parser is used: the tree is built here, from its events.
+_Parser = getattr(yaml, "CSafeLoader", None) or yaml.SafeLoader
 
 
-def _scalar(node: yaml.ScalarNode):
+def _scalar(event: yaml.ScalarEvent):
     """A scalar's value: numbers by YAML 1.2 rules, true/false, null, else the string."""
-    text = node.value
-    if node.style is not None:          # quoted: always a string
+    text = event.value
+    if event.style:                     # quoted or block (| >): always a string
         return text
     if text in ("", "~", "null", "Null", "NULL"):
         return None
@@ -40,16 +42,21 @@ def _scalar(node: yaml.ScalarNode):
     if text in ("false", "False", "FALSE"):
         return False
     if _INT.match(text):
-        return int(text)
+        # beyond 30 digits an integer is not a spec value; as a float it is inf or out of range
+        # (and int() refuses more than 4300 digits)
+        return int(text) if len(text) <= 30 else float(text)
     if _FLOAT.match(text):
         low = text.lower().lstrip("+")
-        if low in (".inf",):
+        if low == ".inf":
             return float("inf")
         if low == "-.inf":
             return float("-inf")
-        if low == ".nan":
+        if low.lstrip("-") == ".nan":
             return float("nan")
-        return float(text.replace("_", ""))
+        try:
+            return float(text.replace("_", ""))
+        except ValueError:              # digits only of underscores, such as `._`
+            return text
     return text
 
 
@@ -59,8 +66,21 @@ def _path_join(base: str, key) -> str:
     return f"{base}.{key}" if base else str(key)
 
 
+class _Frame:
+    """A mapping or sequence being built: its value, YAML path and, for a mapping, the pending key."""
+
+    __slots__ = ("value", "path", "key")
+
+    def __init__(self, value, path: str):
+        self.value, self.path, self.key = value, path, None
+
+
 def load_yaml(data: bytes, source: str = "") -> tuple[object, dict[str, int]]:
-    """Parse `data` into plain values and a {yaml_path: line} map. Raises SpecError."""
+    """Parse `data` into plain values and a {yaml_path: line} map. Raises SpecError.
+
+    The tree is built from the parser's events, without recursion: anchors, aliases, tags, merge
+    keys, duplicate keys and nesting deeper than MAX_DEPTH are refused where they occur.
+    """
     if len(data) > MAX_BYTES:
         raise SpecError(f"file is {len(data)} bytes; a spec may be at most {MAX_BYTES}", source=source)
     if b"\0" in data:
@@ -69,62 +89,86 @@ def load_yaml(data: bytes, source: str = "") -> tuple[object, dict[str, int]]:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise SpecError(f"file is not UTF-8 text (byte {exc.start})", source=source) from None
+
+    lines: dict[str, int] = {}
+    stack: list[_Frame] = []
+    root = None
+    documents = 0
+
+    def fail(message: str, path: str, line: int):
+        raise SpecError(message, path=path, line=line, source=source)
+
+    def next_path() -> str:
+        """The path of the next value (for a key: its mapping's path)."""
+        if not stack:
+            return ""
+        top = stack[-1]
+        if isinstance(top.value, list):
+            return _path_join(top.path, len(top.value))
+        return top.path if top.key is None else _path_join(top.path, top.key)
+
+    def place(value, line: int) -> str:
+        """Put a new value into the innermost container (or make it the root); return its path."""
+        nonlocal root
+        if not stack:
+            root = value
+            lines.setdefault("", line)
+            return ""
+        top = stack[-1]
+        if isinstance(top.value, list):
+            path = _path_join(top.path, len(top.value))
+            top.value.append(value)
+            lines.setdefault(path, line)
+            return path
+        if top.key is None:             # the value is a key (a scalar's text)
+            if value == "<<":
+                fail("YAML merge keys (<<) are not allowed in a spec", top.path, line)
+            child = _path_join(top.path, value)
+            if value in top.value:
+                fail(f"duplicate key {value!r} (first on line {lines.get(child)})", child, line)
+            top.key = value
+            lines[child] = line
+            return child
+        child = _path_join(top.path, top.key)
+        top.value[top.key] = value
+        top.key = None
+        return child
+
     try:
-        documents = list(yaml.compose_all(text, Loader=_Loader))
+        for event in yaml.parse(text, Loader=_Parser):
+            line = event.start_mark.line + 1
+            if isinstance(event, yaml.DocumentStartEvent):
+                documents += 1
+                if documents > 1:
+                    fail("the file holds several YAML documents; a spec is one", "", line)
+                continue
+            if not isinstance(event, (yaml.ScalarEvent, yaml.SequenceStartEvent, yaml.MappingStartEvent,
+                                      yaml.AliasEvent, yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                continue
+            here = next_path()
+            if isinstance(event, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+                stack.pop()
+                continue
+            if isinstance(event, yaml.AliasEvent) or event.anchor is not None:
+                fail("YAML anchors and aliases are not allowed in a spec", here, line)
+            if event.tag is not None:
+                fail(f"YAML tag {event.tag!r} is not allowed", here, line)
+            key_position = bool(stack) and isinstance(stack[-1].value, dict) and stack[-1].key is None
+            if isinstance(event, yaml.ScalarEvent):
+                place(event.value if key_position else _scalar(event), line)   # a key is its text
+                continue
+            if key_position:
+                fail("a mapping key must be a plain name", here, line)
+            if len(stack) >= MAX_DEPTH:
+                fail(f"nested deeper than {MAX_DEPTH} levels", here, line)
+            value = [] if isinstance(event, yaml.SequenceStartEvent) else {}
+            stack.append(_Frame(value, place(value, line)))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
         raise SpecError(f"YAML syntax error: {exc.problem or exc.context}", line=line, source=source) from None
     except yaml.YAMLError as exc:
         raise SpecError(f"YAML error: {exc}", source=source) from None
-    if not documents or documents[0] is None:
+    if not documents:
         raise SpecError("the file holds no YAML document", source=source)
-    if len(documents) > 1:
-        raise SpecError("the file holds several YAML documents; a spec is one", line=documents[1].start_mark.line + 1,
-                        source=source)
-    lines: dict[str, int] = {}
-    seen: set[int] = set()
-
-    def convert(node, path: str, depth: int):
-        line = node.start_mark.line + 1
-        lines.setdefault(path, line)
-        if id(node) in seen:
-            raise SpecError("YAML anchors and aliases are not allowed in a spec", path=path, line=line, source=source)
-        seen.add(id(node))
-        if depth > MAX_DEPTH:
-            raise SpecError(f"nested deeper than {MAX_DEPTH} levels", path=path, line=line, source=source)
-        if node.tag and node.tag.startswith("!") and not node.tag.startswith("!!"):
-            raise SpecError(f"YAML tag {node.tag!r} is not allowed", path=path, line=line, source=source)
-        if isinstance(node, yaml.ScalarNode):
-            if node.tag not in _IMPLICIT_TAGS and node.tag != "tag:yaml.org,2002:str":
-                raise SpecError(f"YAML tag {node.tag!r} is not allowed", path=path, line=line, source=source)
-            return _scalar(node)
-        if isinstance(node, yaml.SequenceNode):
-            return [convert(item, _path_join(path, i), depth + 1) for i, item in enumerate(node.value)]
-        if isinstance(node, yaml.MappingNode):
-            out: dict = {}
-            for key_node, value_node in node.value:
-                if not isinstance(key_node, yaml.ScalarNode):
-                    raise SpecError("a mapping key must be a plain name", path=path,
-                                    line=key_node.start_mark.line + 1, source=source)
-                key = key_node.value
-                if key == "<<":
-                    raise SpecError("YAML merge keys (<<) are not allowed in a spec", path=path,
-                                    line=key_node.start_mark.line + 1, source=source)
-                child = _path_join(path, key)
-                if key in out:
-                    raise SpecError(f"duplicate key {key!r} (first on line {lines.get(child)})", path=child,
-                                    line=key_node.start_mark.line + 1, source=source)
-                lines[child] = key_node.start_mark.line + 1
-                out[key] = convert(value_node, child, depth + 1)
-            return out
-        raise SpecError("unsupported YAML node", path=path, line=line, source=source)  # pragma: no cover
-
-    return convert(documents[0], "", 0), lines
-
-
-_IMPLICIT_TAGS = {
-    "tag:yaml.org,2002:str", "tag:yaml.org,2002:int", "tag:yaml.org,2002:float",
-    "tag:yaml.org,2002:bool", "tag:yaml.org,2002:null", "tag:yaml.org,2002:timestamp",
-    "tag:yaml.org,2002:value", "tag:yaml.org,2002:merge",
-}
+    return root, lines

@@ -1,0 +1,2 @@
+# expect: the file holds no YAML document
+# nothing but comments
