@@ -20,4 +20,12 @@ simulation:
           coupling_stiffness: 0.05, load: [0.01, 0, -0.01, 0],
           step_disturbance: {at: 1.0, torque: [0, 0, 0.2, 0]}}
   reference: {type: constant, value: [1, 2, 3, 4]}
+  uncertainty:                                # for syncgen verify --sweep N
+    inertia_scale: [0.7, 1.4]
+    viscous: [0, 5.0e-3]
+    coulomb: [0, 0.05]
+    coupling_stiffness: [0, 0.1]
+    load: [-0.02, 0.02]
+    step_torque: [-0.3, 0.3]
+    seed: 1
 acceptance: {settling_time_max: 1.5, steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-3}

@@ -26,6 +26,7 @@ def simulate(spec: Spec, cc: str | None = None) -> SimResult:
     return _simulate(design(spec), cc=cc)
 
 
-def verify(spec: Spec, sweep: int = 0, cc: str | None = None) -> Report:
-    """Every check of `spec` with its figure, threshold and verdict."""
-    return _verify(spec, sweep=sweep, cc=cc)
+def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None) -> Report:
+    """Every check of `spec` with its figure, threshold and verdict; `sweep` Monte Carlo runs over
+    the spec's plant uncertainty (`progress(k)` is called as runs finish)."""
+    return _verify(spec, sweep=sweep, cc=cc, seed=seed, progress=progress)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -56,16 +57,41 @@ def compile_sim(d: Design, workdir: Path, files: dict[str, bytes] | None = None,
     return exe
 
 
-def run_sim(d: Design, exe: Path) -> SimResult:
-    csv_path = exe.with_suffix(".csv")
-    proc = subprocess.run([str(exe), str(csv_path)], capture_output=True, text=True, timeout=3600)
+def plant_values(d: Design) -> dict[str, list[float]]:
+    """The spec's true plant as the simulation's PLANT file orders it (true inertia, not scale)."""
+    p = d.spec.simulation.plant
+    return {"inertia": [ax.inertia * s for ax, s in zip(d.spec.axes, p.inertia_scale)],
+            "viscous": list(p.viscous), "coulomb": list(p.coulomb), "load": list(p.load),
+            "step_torque": list(p.step_disturbance.torque if p.step_disturbance else [0.0] * d.spec.n),
+            "spring": [p.coupling_stiffness]}
+
+
+def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, float] | None = None,
+            tag: str = "") -> SimResult:
+    """Run a compiled simulation. `plant` replaces the spec's plant (keys of plant_values);
+    `loss` = (axis, time) replaces the spec's events by the loss of that axis's tracking controller."""
+    csv_path = exe.parent / f"{exe.name}{tag}.csv"
+    args = [str(exe), str(csv_path)]
+    if plant is not None or loss is not None:
+        if plant is not None:
+            plant_path = exe.parent / f"{exe.name}{tag}.plant"
+            values = [v for key in ("inertia", "viscous", "coulomb", "load", "step_torque", "spring")
+                      for v in plant[key]]
+            plant_path.write_text(" ".join(repr(float(v)) for v in values) + "\n")
+            args.append(str(plant_path))
+        else:
+            args.append("-")
+        if loss is not None:
+            args += [str(int(loss[0])), str(max(0, math.ceil(loss[1] / d.spec.sample_time - 1e-9)))]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=3600)
     if proc.returncode != 0:
         raise RuntimeError(f"the validation simulation failed ({proc.returncode}): {proc.stderr}")
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     text = csv_path.read_text()
+    csv_path.unlink()
     trace = read_csv(text, d.spec.n)
     sim = d.spec.simulation
-    first_event = sim.events[0].at if sim.events else None
+    first_event = loss[1] if loss is not None else (sim.events[0].at if sim.events else None)
     band = d.spec.acceptance.steady_state_error_max
     m = metrics.compute(trace.t, trace.e, [ax.name for ax in d.spec.axes], sim.reference.type == "constant",
                         first_event, summary["max_abs_tau"], band=band)

@@ -75,6 +75,7 @@ class Coupling:
     matrix_name: str | None                         # the named construction, if one was used
     alpha: tuple[float, ...] | None
     lam: float | None                               # the spec's `lambda`
+    formulation: str | None = None                  # coupled_control: neutral_free (default) | paper
 
 
 @dataclass(frozen=True)
@@ -115,6 +116,13 @@ class Sensors:
 
 
 @dataclass(frozen=True)
+class Uncertainty:
+    """Ranges for `verify --sweep`: (plant key, low, high), drawn uniformly per axis."""
+    ranges: tuple[tuple[str, float, float], ...]
+    seed: int
+
+
+@dataclass(frozen=True)
 class Simulation:
     duration: float
     plant: Plant
@@ -122,6 +130,7 @@ class Simulation:
     events: tuple[Event, ...]
     sensors: Sensors
     record_interval: float
+    uncertainty: Uncertainty = Uncertainty((), 1)
 
 
 @dataclass(frozen=True)
@@ -388,10 +397,10 @@ def _read_axes(ctx: _Ctx, value) -> tuple[Axis, ...]:
 
 
 def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
-    m = _Map(ctx, value, "coupling", ("mode", "matrix", "alpha", "lambda"))
+    m = _Map(ctx, value, "coupling", ("mode", "matrix", "alpha", "lambda", "formulation"))
     mode = Mode(_choice(ctx, m.required("mode"), "coupling.mode", [x.value for x in Mode]))
     for key, modes in (("matrix", MATRIX_MODES), ("alpha", (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR)),
-                       ("lambda", (Mode.COUPLED_CONTROL,))):
+                       ("lambda", (Mode.COUPLED_CONTROL,)), ("formulation", (Mode.COUPLED_CONTROL,))):
         if m.has(key) and mode not in modes:
             raise ctx.error(f"coupling.{key}", f"does not apply to mode {mode.value!r} "
                                                f"(only to {', '.join(x.value for x in modes)})")
@@ -400,9 +409,12 @@ def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
         matrix, matrix_name = _read_matrix(ctx, m.required("matrix"), "coupling.matrix", n)
     if mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
         alpha = _vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0, param=True)
+    formulation = None
     if mode is Mode.COUPLED_CONTROL:
         lam = _number(ctx, m.required("lambda"), "coupling.lambda", gt=0, param=True)
-    return Coupling(mode, matrix, matrix_name, alpha, lam)
+        formulation = _choice(ctx, m.optional("formulation", "neutral_free"), "coupling.formulation",
+                              ("neutral_free", "paper"))
+    return Coupling(mode, matrix, matrix_name, alpha, lam, formulation)
 
 
 def named_matrix(name: str, n: int) -> tuple[tuple[float, ...], ...]:
@@ -476,7 +488,8 @@ def _read_loop(ctx: _Ctx, value, path: str, n: int, defaults: Loop | None, allow
 
 
 def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
-    m = _Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval"))
+    m = _Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
+                                        "uncertainty"))
     duration = _number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
     if duration / ts > 5e7:
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
@@ -534,7 +547,33 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
         raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
     if duration / record > 2e6:
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
-    return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record)
+    return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
+                      _read_uncertainty(ctx, m.optional("uncertainty", {})))
+
+
+UNCERTAIN = {"inertia_scale": {"gt": 0}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},
+             "coupling_stiffness": {"ge": 0}, "load": {}, "step_torque": {}}
+
+
+def _read_uncertainty(ctx: _Ctx, value) -> Uncertainty:
+    m = _Map(ctx, value, "simulation.uncertainty", tuple(UNCERTAIN) + ("seed",))
+    ranges = []
+    for key, bounds in UNCERTAIN.items():
+        if m.get(key) is None:
+            continue
+        path = f"simulation.uncertainty.{key}"
+        pair = m.get(key)
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise ctx.error(path, f"must be a range [low, high], got {_kind(pair)}")
+        lo = _number(ctx, pair[0], f"{path}[0]", **bounds)
+        hi = _number(ctx, pair[1], f"{path}[1]", **bounds)
+        if hi < lo:
+            raise ctx.error(path, f"must be [low, high] with low <= high, got [{lo:g}, {hi:g}]")
+        ranges.append((key, lo, hi))
+    seed = m.optional("seed", 1)
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
+        raise ctx.error("simulation.uncertainty.seed", f"must be a whole number >= 0, got {_fmt(seed)}")
+    return Uncertainty(tuple(ranges), seed)
 
 
 def _read_acceptance(ctx: _Ctx, value) -> Acceptance:

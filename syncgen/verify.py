@@ -16,17 +16,22 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ccontroller, codegen
+from . import ccontroller, certify, codegen, sweep as _sweep
 from .design import COND_WARN, Design, design
 from .simulate import compile_sim, run_sim
-from .spec import Mode, Spec
+from .spec import Law, Mode, Spec
 from .toolchain import CompileError, find_cc
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)
 ALPHA_MARGIN_MIN = 2.0        # alpha may grow by this factor before Omega turns singular
-EQUIVALENCE_TOL = {"double": 1e-12, "float": 1e-4}
+# C vs CasADi (which evaluates in double). float: the observers' state xi = fhat + g sigma is rounded to
+# 24 bits while g sigma is large (~1e6 in a transient), so the estimate carries ~1e-4 of the peak.
+EQUIVALENCE_TOL = {"double": 1e-12, "float": 1e-3}
 EQUIVALENCE_SAMPLES = 200
+TRAJECTORY_STEPS = 3000
+SAMPLE_TIME_MARGIN_MIN = 2.0  # the largest stable sample time / the spec's
+FAULT_BAND_DEFAULT = 1e-3     # rad: "back on track" when acceptance sets no steady_state_error_max
 
 
 @dataclass(frozen=True)
@@ -94,9 +99,115 @@ def _static(d: Design) -> list[Check]:
     return out
 
 
-def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> Check:
+def _modes_text(modes, limit=4) -> str:
+    parts = []
+    for m in modes[:limit]:
+        tc = f"tau {m.time_constant:.3g} s" if m.time_constant else "undamped"
+        parts.append(f"|z|={m.magnitude:.9f} ({tc}) in {'+'.join(m.states)}")
+    more = f" and {len(modes) - limit} more" if len(modes) > limit else ""
+    return "; ".join(parts) + more
+
+
+def _certificate(d: Design) -> list[Check]:
+    """Spectral radius of the linearized discrete closed loop, and how far the design is from instability."""
+    spec = d.spec
+    law = spec.control.law.type
+    scope = "" if law is Law.LINEAR and (spec.sync is None or spec.sync.law.type is Law.LINEAR) else (
+        "linear part only (Psi inside its boundary layer, or its discontinuous part removed); "
+        "not covered: the reaching phase; ")
+    scope += "not covered: saturation, friction, coupling springs"
+    out = []
+    plants = [("nominal", None)]
+    if any(s != 1.0 for s in spec.simulation.plant.inertia_scale):
+        plants.append(("simulated_inertia", spec.simulation.plant.inertia_scale))
+    for label, scale in plants:
+        c = certify.certify(d, scale)
+        bad = c.unstable + c.neutral
+        if bad:
+            detail = (f"{len(c.unstable)} unstable and {len(c.neutral)} neutral modes (|z| >= 1): "
+                      + _modes_text(bad, limit=len(bad) if len(bad) <= 8 else 4))
+        else:
+            detail = "dominant: " + _modes_text(c.modes, limit=2)
+        out.append(Check(f"stability.spectral_radius.{label}", c.spectral_radius, "< 1", c.stable, "sample_time",
+                         f"{c.n_states} states; {detail}; {scope}"))
+    limits = certify.stability_limits(spec)
+    ts_max = limits["sample_time"]
+    ratio = ts_max / spec.sample_time if ts_max else 0.0
+    out.append(Check("stability.sample_time_margin", ratio, f">= {SAMPLE_TIME_MARGIN_MIN:g}",
+                     ratio >= SAMPLE_TIME_MARGIN_MIN, "sample_time",
+                     f"largest stable sample time {ts_max:.4g} s" if ts_max else "unstable at the spec's sample time"))
+    for key, path in (("observer_gain_scale", "control.observer_gain"), ("dob_gain_scale", "disturbance_observer.gain")):
+        if key == "dob_gain_scale" and not spec.dob_gain:
+            continue
+        f = limits[key]
+        text = "none" if f is None else (f">= {f:g}" if f >= 1e4 else f"{f:.4g}")
+        out.append(Check(f"stability.{key}", text, ">= 1", f is not None and f >= 1.0, path,
+                         "largest factor on the observer gains that keeps the loop stable"))
+    return out
+
+
+def _fault_tolerance(d: Design, exe: Path) -> list[Check]:
+    """Lose each axis's tracking controller in turn, in the compiled simulation."""
+    spec = d.spec
+    if spec.coupling.mode is not Mode.COUPLED_CONTROL:
+        return [Check("fault_tolerance", "no redundancy", "info", True, "coupling.mode",
+                      f"mode {spec.coupling.mode.value!r} has one loop: a lost axis controller leaves that axis "
+                      "with disturbance compensation only; use coupled_control for redundancy")]
+    sim = spec.simulation
+    at = sim.events[0].at if sim.events else sim.duration / 2
+    band = spec.acceptance.steady_state_error_max or FAULT_BAND_DEFAULT
+    out = []
+    for k, ax in enumerate(spec.axes[:16]):
+        r = run_sim(d, exe, loss=(k, at), tag=f".loss{k}")
+        final = max(a.steady_state_error for a in r.metrics.axes)
+        peak = max(a.peak_error or 0.0 for a in r.metrics.axes)
+        rec = [a.recovery_time for a in r.metrics.axes]
+        recovery = None if any(v is None for v in rec) else max(rec)
+        ok = bool(r.summary["finite"]) and final <= band
+        out.append(Check(f"fault_tolerance.{ax.name}", peak, f"back within {band:g}", ok, "coupling.mode",
+                         f"lost at {at:g} s: peak error {peak:.3g} rad, back within {band:g} rad after "
+                         + (f"{recovery:.3g} s" if recovery is not None else "never (in the run)")
+                         + f", final error {final:.3g}"))
+    if spec.n > 16:
+        out.append(Check("fault_tolerance.coverage", f"16 of {spec.n}", "info", True, "", "axes 0-15 simulated"))
+    return out
+
+
+def _trajectory_equivalence(d: Design, ctl) -> Check:
+    """The C step against the CasADi function along a closed-loop trajectory (exact nominal plant)."""
+    spec = d.spec
+    n, ts = spec.n, spec.sample_time
+    a = np.array([ax.inertia for ax in spec.axes])
+    ref = np.array(spec.simulation.reference.value) * (0.0 if spec.simulation.reference.type == "sine" else 1.0)
+    ref = np.where(ref == 0, 0.1, ref)
+    ctl.init()
+    q, w = np.zeros(n), np.zeros(n)
+    diffs, wants = [], []
+    for _ in range(TRAJECTORY_STEPS):
+        st = ctl.get_state()
+        status, tau = ctl.step(q, w, ref, np.zeros(n))
+        want_tau, want_x = (np.array(v).ravel() for v in d.step(st["x"].astype(float), st["started"].astype(float),
+                                                                st["enabled"].astype(float), q, w, ref, np.zeros(n)))
+        got = np.concatenate([tau, ctl.get_state()["x"]]).astype(float)
+        want = np.concatenate([want_tau, want_x])
+        diffs.append(np.abs(got - want) if status == 0 else np.full(want.shape, np.inf))
+        wants.append(np.abs(want))
+        acc = tau.astype(float) / a
+        q, w = q + ts * w + 0.5 * ts * ts * acc, w + ts * acc
+        if spec.real == "float":
+            q, w = q.astype(np.float32).astype(float), w.astype(np.float32).astype(float)
+    # each output's difference relative to that output's peak along the trajectory (a float step
+    # rounds its operands, whose size is set by the trajectory, not by the small result of a cancellation)
+    scale = np.maximum(np.max(wants, axis=0), 1e-300)
+    worst = float(np.max(np.max(diffs, axis=0) / scale))
+    tol = EQUIVALENCE_TOL[spec.real]
+    return Check("equivalence.trajectory", worst, f"<= {tol:g}", worst <= tol, "",
+                 f"worst difference / the output's peak over {TRAJECTORY_STEPS} closed-loop steps from rest")
+
+
+def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
     """The compiled C step against the CasADi function on random states and inputs."""
-    ctl = ccontroller.load(build_dir)
+    ctl = ccontroller.load(build_dir, cc=find_cc())
     rng = np.random.default_rng(seed)
     n, nx = d.spec.n, d.n_states
     worst = 0.0
@@ -116,8 +227,9 @@ def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> Check:
         scale = np.maximum(np.abs(want), 1.0)
         worst = max(worst, float(np.max(np.abs(got - want) / scale)) if status == 0 else math.inf)
     tol = EQUIVALENCE_TOL[d.spec.real]
-    return Check("equivalence.c_vs_casadi", worst, f"<= {tol:g}", worst <= tol, "",
-                 f"worst relative difference over {EQUIVALENCE_SAMPLES} random states and inputs")
+    return [Check("equivalence.random_inputs", worst, f"<= {tol:g}", worst <= tol, "",
+                  f"worst relative difference over {EQUIVALENCE_SAMPLES} random states and inputs"),
+            _trajectory_equivalence(d, ctl)]
 
 
 def _simulated(d: Design, result) -> list[Check]:
@@ -146,11 +258,22 @@ def _simulated(d: Design, result) -> list[Check]:
     return out
 
 
-def verify(spec: Spec, sweep: int = 0, cc: str | None = None) -> Report:
+def _sweep_checks(d: Design, exe: Path, runs: int, seed: int | None, progress) -> list[Check]:
+    if not d.spec.simulation.uncertainty.ranges:
+        return [Check("robustness.sweep", "no ranges", "info", True, "simulation.uncertainty",
+                      "the spec declares no uncertainty ranges: every run would be the nominal plant")]
+    r = _sweep.sweep(d, exe, runs, seed=seed, progress=progress)
+    worst = "; ".join(f"{k} {v:.3g}" for k, v in r.worst_figures.items() if v is not None)
+    return [Check("robustness.pass_rate", r.pass_rate, "== 1", r.passed == r.runs, "simulation.uncertainty",
+                  f"{r.passed} of {r.runs} runs meet acceptance (seed {r.seed}); worst run at {r.worst_score:.3g} x "
+                  f"its limit ({worst}); replay it with:\n{_sweep.plant_yaml(d, r.worst_plant)}")]
+
+
+def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None) -> Report:
     """Run every check on `spec`. Raises SpecError for an invalid spec, EnvironmentProblem without a compiler."""
     t0 = time.perf_counter()
     d = design(spec)
-    checks = _static(d)
+    checks = _static(d) + _certificate(d)
     cc = cc or find_cc()
     with tempfile.TemporaryDirectory(prefix="syncgen-verify-") as tmp:
         tmp = Path(tmp)
@@ -161,6 +284,9 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None) -> Report:
             return Report(spec.source, tuple(checks), time.perf_counter() - t0)
         checks.append(Check("compile.strict_c99", "clean", "no warning", True, "",
                             f"{cc} -std=c99 -Wall -Wextra -Wpedantic -Werror"))
-        checks.append(_equivalence(d, tmp))
+        checks += _equivalence(d, tmp)
         checks += _simulated(d, run_sim(d, exe))
+        checks += _fault_tolerance(d, exe)
+        if sweep:
+            checks += _sweep_checks(d, exe, sweep, seed, progress)
     return Report(spec.source, tuple(checks), time.perf_counter() - t0)

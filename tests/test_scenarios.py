@@ -14,7 +14,8 @@ def test_every_example_passes_verify(spec_path):
     failed = [c for c in report.checks if not c.passed]
     assert not failed, report.text()
     names = {c.name for c in report.checks}
-    assert {"compile.strict_c99", "equivalence.c_vs_casadi", "simulation.finite"} <= names
+    assert {"compile.strict_c99", "equivalence.random_inputs", "equivalence.trajectory",
+            "simulation.finite", "stability.spectral_radius.nominal"} <= names
 
 
 def _sim(name, edit=lambda s: s):

@@ -1,0 +1,140 @@
+"""Discrete-time stability certificate of a design, built from its CasADi step function.
+
+The closed loop is the generated step (every state started, every loop enabled, no saturation
+active) around the sampled plant `a_k s_k q_k'' = tau_k` under a held torque, integrated exactly:
+
+    q[k+1] = q + Ts w + Ts^2 / (2 a s) tau,    w[k+1] = w + Ts / (a s) tau
+
+with s the inertia scale (1: the nominal plant). Its Jacobian at the origin is the state matrix
+of the linear closed loop when Psi is linear; for the sliding and finite-time laws it is the
+linear part inside the boundary layer (or, without one, the loop with Psi's discontinuous part
+removed), and it says nothing about saturation, friction or the reaching phase.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from .design import Design, design
+from .spec import Spec
+
+NEUTRAL_TOL = 1e-9          # |z| within this of 1 is a neutral (undamped) mode
+
+
+@dataclass(frozen=True)
+class Mode:
+    z: complex
+    magnitude: float
+    time_constant: float | None     # s, -Ts / ln|z| (None for |z| >= 1)
+    states: tuple[str, ...]         # the state blocks that carry most of the mode
+
+
+@dataclass(frozen=True)
+class Certificate:
+    spectral_radius: float
+    modes: tuple[Mode, ...]             # every eigenvalue, largest |z| first
+    unstable: tuple[Mode, ...]          # |z| > 1 + tol
+    neutral: tuple[Mode, ...]           # | |z| - 1 | <= tol
+    n_states: int
+
+    @property
+    def stable(self) -> bool:
+        return self.spectral_radius < 1.0 - NEUTRAL_TOL
+
+
+def state_labels(d: Design) -> list[str]:
+    labels = [f"plant.q" for _ in range(d.spec.n)] + [f"plant.w" for _ in range(d.spec.n)]
+    for b in d.blocks:
+        labels += [f"observer.{b.name}"] * b.size
+    return labels
+
+
+def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
+    """The linearized closed-loop state matrix, state (q, w, x)."""
+    n, nx, ts = d.spec.n, d.n_states, d.spec.sample_time
+    scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
+    a = np.array([ax.inertia for ax in d.spec.axes]) * scale
+    q, w, x = ca.SX.sym("q", n), ca.SX.sym("w", n), ca.SX.sym("x", nx)
+    zero = ca.DM.zeros(n)
+    tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, zero, zero)
+    acc = tau / ca.DM(a)
+    nxt = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, xn)
+    state = ca.vertcat(q, w, x)
+    jac = ca.Function("closed_loop", [state], [ca.jacobian(nxt, state)])
+    return np.array(jac(np.zeros(2 * n + nx)))
+
+
+def certify(d: Design, inertia_scale=None) -> Certificate:
+    A = closed_loop_matrix(d, inertia_scale)
+    vals, vecs = np.linalg.eig(A)
+    try:
+        left = np.linalg.inv(vecs)
+    except np.linalg.LinAlgError:        # defective matrix: fall back to the right eigenvectors
+        left = vecs.conj().T
+    labels = state_labels(d)
+    order = np.argsort(-np.abs(vals), kind="stable")
+    modes = []
+    ts = d.spec.sample_time
+    for i in order:
+        z = complex(vals[i])
+        mag = abs(z)
+        # participation factors |w_i,j v_j,i|: which states carry the mode, whatever their units
+        part = np.abs(left[i, :] * vecs[:, i])
+        share: dict[str, float] = {}
+        for j, label in enumerate(labels):
+            share[label] = share.get(label, 0.0) + float(part[j])
+        total = sum(share.values()) or 1.0
+        carried = tuple(sorted(k for k, v in share.items() if v / total > 0.2))
+        tc = -ts / math.log(mag) if 0 < mag < 1 else None
+        modes.append(Mode(z, mag, tc, carried))
+    rho = modes[0].magnitude if modes else 0.0
+    unstable = tuple(m for m in modes if m.magnitude > 1 + NEUTRAL_TOL)
+    neutral = tuple(m for m in modes if abs(m.magnitude - 1) <= NEUTRAL_TOL)
+    return Certificate(rho, tuple(modes), unstable, neutral, A.shape[0])
+
+
+def _stable_with(spec: Spec, **changes) -> bool:
+    try:
+        return certify(design(dataclasses.replace(spec, **changes), emit_c=False)).stable
+    except Exception:      # a change that makes the design invalid counts as unstable
+        return False
+
+
+def largest_stable_factor(stable, start: float = 1.0, limit: float = 1e4, rel: float = 0.01) -> float | None:
+    """The largest factor f >= start with stable(f), by doubling then bisection on a log scale.
+    None if stable(start) is false; `limit` if still stable there."""
+    if not stable(start):
+        return None
+    lo, hi = start, start * 2
+    while stable(hi):
+        lo, hi = hi, hi * 2
+        if hi > limit:
+            return limit
+    while hi / lo > 1 + rel:
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+    return lo
+
+
+def stability_limits(spec: Spec) -> dict:
+    """Largest stable sample time and observer-gain scale factors (every other setting fixed)."""
+    out = {"sample_time": None, "observer_gain_scale": None, "dob_gain_scale": None}
+    f = largest_stable_factor(lambda s: _stable_with(spec, sample_time=spec.sample_time * s))
+    out["sample_time"] = None if f is None else spec.sample_time * f
+
+    def scaled_loop(loop, s):
+        return dataclasses.replace(loop, observer_gain=tuple(v * s for v in loop.observer_gain))
+
+    def observers(s):
+        return _stable_with(spec, control=scaled_loop(spec.control, s),
+                            sync=scaled_loop(spec.sync, s) if spec.sync else None)
+    out["observer_gain_scale"] = largest_stable_factor(observers)
+    if spec.dob_gain:
+        out["dob_gain_scale"] = largest_stable_factor(
+            lambda s: _stable_with(spec, dob_gain=tuple(v * s for v in spec.dob_gain)))
+    return out
