@@ -6,6 +6,7 @@ Library API (the CLI is a thin layer over it):
     syncgen.build(spec, "generated")        # writes generated/<name>/
     report = syncgen.verify(spec)           # checks with figures and verdicts
     result = syncgen.simulate(spec)         # compiled validation simulation and its metrics
+    ctl = syncgen.load("generated/<name>")  # the generated C through ctypes: init/step/set_tracking_enabled
 """
 
 __version__ = "0.1.0"
@@ -14,6 +15,7 @@ from .errors import EnvironmentProblem, SpecError, SyncgenError  # noqa: E402
 from .spec import load as load_spec, loads as loads_spec  # noqa: E402
 from .design import design  # noqa: E402
 from .api import build, check_build, simulate, verify  # noqa: E402
+from .ccontroller import load  # noqa: E402
 
 __all__ = ["__version__", "SyncgenError", "SpecError", "EnvironmentProblem", "load_spec", "loads_spec",
-           "design", "build", "check_build", "simulate", "verify"]
+           "design", "build", "check_build", "simulate", "verify", "load"]

@@ -1,8 +1,12 @@
 """The generated controller, compiled and called from Python (ctypes): for tests and for users'
-own plant models in the loop.
+own plant models in the loop. `syncgen.load` is this module's `load`.
 
-    ctl = syncgen.ccontroller.load("generated/paper4")     # compiles <name>.c if needed
-    ctl.init(); status, tau = ctl.step(q, dq, ref, dref)
+    ctl = syncgen.load("generated/paper4")     # compiles <name>.c with the host's C compiler if needed
+    ctl.init(); status, tau = ctl.step(q, dq, ref, dref)    # numpy arrays (or sequences) of n values
+    ctl.set_tracking_enabled(0, False)
+
+The arrays are converted to the controller's real type (float32 for real: float): what runs is the
+generated C itself, bit for bit what a firmware build with the same compiler flags computes.
 """
 
 from __future__ import annotations

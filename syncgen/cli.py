@@ -15,6 +15,7 @@ import click
 from . import __version__, api
 from .errors import EnvironmentProblem, SyncgenError
 from .spec import load
+from .target import summary as target_summary
 from .toolchain import CompileError
 
 
@@ -63,18 +64,26 @@ def build(spec: Path, out_dir: Path, check: bool) -> None:
     click.echo(f"wrote {target}/ ({', '.join(sorted(manifest['files']) + ['manifest.json'])})")
     click.echo(f"step: {manifest['step_operations']} arithmetic operations, "
                f"{manifest['step_other_operations']} other operations")
+    footprint = target_summary(target)      # None (silent) without the cross compiler
+    if footprint:
+        click.echo(footprint)
 
 
 @main.command()
 @click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
-@click.option("--sweep", default=0, type=click.IntRange(min=0), help="Monte Carlo runs over the plant's "
-              "uncertainty ranges (not implemented yet: must be 0).")
-def verify(spec: Path, as_json: bool, sweep: int) -> None:
-    """Check SPEC's design: conditioning, discretization, compiled C, C vs CasADi, simulation."""
-    if sweep:
-        _fail(SyncgenError("--sweep is not implemented in this version of syncgen", path="--sweep"), as_json)
-    report = _run(as_json, lambda: api.verify(load(spec)))
+@click.option("--sweep", default=0, type=click.IntRange(min=0), metavar="N",
+              help="Also run N Monte Carlo simulations over the spec's simulation.uncertainty ranges.")
+@click.option("--seed", type=click.IntRange(min=0), help="Seed of the sweep (default: the spec's).")
+def verify(spec: Path, as_json: bool, sweep: int, seed: int | None) -> None:
+    """Check SPEC's design: conditioning, stability certificate, compiled C, C vs CasADi,
+    simulation against acceptance, fault tolerance, robustness."""
+    s = _run(as_json, lambda: load(spec))
+    if sweep and not as_json:
+        with click.progressbar(length=sweep, label="sweep", file=sys.stderr) as bar:
+            report = _run(as_json, lambda: api.verify(s, sweep=sweep, seed=seed, progress=bar.update))
+    else:
+        report = _run(as_json, lambda: api.verify(s, sweep=sweep, seed=seed))
     click.echo(json.dumps(report.as_dict(), indent=2) if as_json else report.text())
     sys.exit(0 if report.passed else 1)
 

@@ -26,6 +26,7 @@ from .errors import SyncgenError
 from .spec import Law, Mode
 
 COULOMB_WIDTH = 0.01   # rad/s: Coulomb friction is c tanh(w / COULOMB_WIDTH) in the simulation
+RIG_COUNTS_PER_RAD = 14016.0   # the paper's rig's encoder, when the spec declares none
 
 # (template, output file name pattern): the one table of outputs
 OUTPUTS = (
@@ -33,6 +34,7 @@ OUTPUTS = (
     ("controller.c.j2", "{name}.c"),
     ("sim.c.j2", "{name}_sim.c"),
     ("CMakeLists.txt.j2", "CMakeLists.txt"),
+    ("make.mk.j2", "{name}.mk"),
 )
 MANIFEST = "manifest.json"
 
@@ -57,6 +59,30 @@ def _law_text(d: Design) -> str:
            Law.FINITE_TIME: "K |sigma|^rho sign(sigma)" + (", linear inside phi" if law.boundary_layer else "")}
     dob = "with a disturbance observer per axis" if spec.dob_gain else "without disturbance observer"
     return f"{error}; sigma = C e_z + de_z; Psi = {psi[law.type]}; {dob}."
+
+
+def _real_doc(real: str) -> str:
+    if real == "float":
+        return ("real = float: every literal carries the f suffix and the math functions are the float ones\n"
+                " * (sqrtf, fabsf, fminf, ...): nothing is promoted to double, a single-precision FPU\n"
+                " * suffices (Cortex-M4F: -mfloat-abi=hard -mfpu=fpv4-sp-d16).")
+    return ("real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs\n"
+            " * in software; real: float in the spec gives single-precision code.")
+
+
+def _precision_doc(real: str, counts_per_rad: float | None) -> str:
+    """Why the first operation on q is q - ref (documented in the generated .c)."""
+    counts = counts_per_rad or RIG_COUNTS_PER_RAD
+    text = ("the position enters the law only as the error e = q[i] - ref[i], formed first, before\n"
+            " * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)\n"
+            " * and only the small error is carried on, whatever the absolute position. Keep that order\n"
+            " * (C q - C ref would lose the error in the rounding of two large products).")
+    if real == "float":
+        spacing = 2.0 ** (math.frexp(1000.0)[1] - 24)          # float's spacing at 1000: 2^-14
+        text += ("\n * With float, what remains is the rounding of q and ref themselves: their spacing is\n"
+                 f" * {spacing:.2g} rad at |q| = 1000 rad, under one encoder count (1/{counts:g} rad ="
+                 f" {1.0 / counts:.2g} rad).")
+    return text
 
 
 def _join(values, fmt=repr) -> str:
@@ -91,7 +117,8 @@ def _context(d: Design) -> dict:
         "blocks": d.blocks, "one": one, "zero": zero,
         "step_indent": " " * len(f"int {name}_step("), "law_indent": " " * len(f"static void {name}__law("),
         "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
-        "law_text": _law_text(d),
+        "law_text": _law_text(d), "real_doc": _real_doc(spec.real),
+        "precision_doc": _precision_doc(spec.real, sim.sensors.encoder_counts_per_rad),
         "enable_scope": " (in coupled control: only its tracking loop's part)" if coupled_control else "",
         "reenable_doc": reenable_doc, "reenable_offset": reenable.offset if reenable else None,
         # validation simulation
@@ -160,6 +187,9 @@ def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / name
+    if target.is_symlink():
+        raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does not "
+                           f"follow links: remove it, or build into the folder it points to with -o")
     if target.exists() and not target.is_dir():
         raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}.new-", dir=out_dir))

@@ -68,7 +68,7 @@ class Design:
     n_states: int
     reenable_block: str | None                 # the block whose component k restarts when axis k is re-enabled
     step: ca.Function = field(repr=False)      # (x, started, en, q, dq, ref, dref) -> (tau, x_next)
-    kernel: cemit.Kernel = field(repr=False)   # the step as C statements (reads x..dref, writes tau, xn)
+    kernel: cemit.Kernel | None = field(repr=False)   # the step as C statements (reads x..dref, writes tau, xn)
     gains: dict = field(repr=False, default_factory=dict)   # discrete observer gains, for reports
     casadi_version: str = ca.__version__
 
@@ -139,12 +139,13 @@ class _LoopSX:
         self.f = self.fhat - ca.vertcat(*[_psi(loop.law, self.sigma, k) for k in range(n)])
 
     def next_state(self, f_applied):
+        """Observer update, fed the f actually applied."""
         g = ca.DM(self.g)
         return self.xi + self.ts * g * (f_applied - self.xi + g * self.sigma)
 
 
-def design(spec: Spec) -> Design:
-    """Check the spec's matrices and derive the control step."""
+def design(spec: Spec, emit_c: bool = True) -> Design:
+    """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
     n, ts, mode = spec.n, spec.sample_time, spec.coupling.mode
     a = np.array([ax.inertia for ax in spec.axes])
     regs: list[Regularity] = []
@@ -217,8 +218,10 @@ def design(spec: Spec) -> Design:
         tauhat = ca.DM.zeros(n)
 
     limits = [ax.torque_limit for ax in spec.axes]
+    unsaturated = []      # what saturation (and sign()) could hide a NaN or infinity in: checked by the wrapper
 
     def saturate(tau):
+        unsaturated.append(ca.sum1(tau))
         return ca.vertcat(*[tau[k] if limits[k] is None else ca.fmin(ca.fmax(tau[k], -limits[k]), limits[k])
                             for k in range(n)])
 
@@ -232,7 +235,15 @@ def design(spec: Spec) -> Design:
         sync_acc = lam * ca.DM(Tinv) @ sync.f                  # lambda T^-1 f_s, an acceleration
         tau = saturate(A * (en * main.f) + A * sync_acc + tauhat)
         f_main_applied = (tau - tauhat) / A - sync_acc          # saturation is charged to the tracking loop
-        xn = [main.next_state(f_main_applied), sync.next_state(sync.f)]
+        if spec.coupling.formulation == "paper":
+            # (35) as printed: each observer fed its own loop's output. The split of the equivalent
+            # control between the two integrating loops is then unobservable: n neutral modes.
+            xn = [main.next_state(f_main_applied), sync.next_state(sync.f)]
+        else:
+            # neutral_free: the tracking observer is fed the whole applied acceleration, so its estimate
+            # is the true equivalent control of e (unique); the sync observer, fed f_s, keeps the
+            # integral action. One equilibrium, f_eq compensated once, redundancy kept.
+            xn = [main.next_state((tau - tauhat) / A), sync.next_state(sync.f)]
     else:
         M = np.diag(a) @ G_inv                                  # tau_con = A_n G^-1 f_z
         tau = saturate(en * (ca.DM(M) @ main.f) + tauhat)
@@ -241,10 +252,13 @@ def design(spec: Spec) -> Design:
     if spec.dob_gain:
         gd = ca.DM(gains["dob"])
         xn.insert(0, xid + ts * gd * (tau - xid + gd * A * dq))
-    step = ca.Function("step", [x, started, en, q, dq, ref, dref], [tau, ca.vertcat(*xn)],
-                       ["x", "started", "en", "q", "dq", "ref", "dref"], ["tau", "x_next"])
-    kernel = cemit.emit(step, ["x", "started", "en", "q", "dq", "ref", "dref"], ["tau", "xn"], spec.real,
-                        ctype=f"{spec.name}_real")
+    loops = [main] + ([sync] if mode is Mode.COUPLED_CONTROL else [])
+    check = unsaturated[0] + sum(ca.sum1(loop.sigma) for loop in loops)
+    args, names = [x, started, en, q, dq, ref, dref], ["x", "started", "en", "q", "dq", "ref", "dref"]
+    step = ca.Function("step", args, [tau, ca.vertcat(*xn)], names, ["tau", "x_next"])
+    law = ca.Function("law", args, [tau, ca.vertcat(*xn), check], names, ["tau", "x_next", "check"])
+    kernel = cemit.emit(law, names, ["tau", "xn", "chk"], spec.real,
+                        ctype=f"{spec.name}_real") if emit_c else None
     return Design(spec=spec, T=T, S=S, Omega=Omega, G=G, G_inv=G_inv, regularity=tuple(regs),
                   omega_singular_scales=scales, blocks=tuple(blocks), n_states=nx,
                   reenable_block="tracking" if main_name == "tracking" else None, step=step, kernel=kernel,

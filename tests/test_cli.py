@@ -20,7 +20,7 @@ def test_build_writes_the_contract_files(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "arithmetic operations" in r.stdout
     assert sorted(p.name for p in (tmp_path / "paper4_coupled_error").iterdir()) == [
-        "CMakeLists.txt", "manifest.json", "paper4_coupled_error.c", "paper4_coupled_error.h",
+        "CMakeLists.txt", "manifest.json", "paper4_coupled_error.c", "paper4_coupled_error.h", "paper4_coupled_error.mk",
         "paper4_coupled_error_sim.c"]
 
 

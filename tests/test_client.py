@@ -149,7 +149,7 @@ def _syncgen():
         return str(beside)
     found = shutil.which("syncgen")
     if found is None:
-        pytest.skip("syncgen console script not found")
+        pytest.fail("syncgen console script not found: run the README's set-up command")
     return found
 
 

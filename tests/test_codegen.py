@@ -41,7 +41,7 @@ def test_rendering_is_deterministic_and_manifest_records_versions(tmp_path):
     assert manifest["spec_sha256"] == hashlib.sha256((ROOT / "specs" / "paper4_coupled_error.yaml").read_bytes()).hexdigest()
     for name, digest in manifest["files"].items():
         assert hashlib.sha256(a[name]).hexdigest() == digest
-    assert set(a) == {"paper4_coupled_error.h", "paper4_coupled_error.c", "paper4_coupled_error_sim.c",
+    assert set(a) == {"paper4_coupled_error.h", "paper4_coupled_error.c", "paper4_coupled_error_sim.c", "paper4_coupled_error.mk",
                       "CMakeLists.txt", "manifest.json"}
 
 

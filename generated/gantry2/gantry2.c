@@ -2,6 +2,12 @@
  * Spec: gantry2.yaml (sha256 84fbbd607604b9e775474c85bc78bf0a432d4e10ff3a70cdadc21a14929b7d85). API and contract: gantry2.h.
  * Needs only a C99 compiler and <math.h>. Do not build with -ffast-math: the step relies on
  * isfinite() to reject non-finite input.
+ * Portable to 32-bit MCUs: the only integer type is int (indices and counts stay below 2^15),
+ * no 64-bit integers.
+ * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
+ * in software; real: float in the spec gives single-precision code.
+ * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
+ * gantry2.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
  */
 #include "gantry2.h"
 
@@ -11,10 +17,16 @@
 #error "gantry2.h and gantry2.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (74 arithmetic
+/* The control law, straight-line code generated from the CasADi design (77 arithmetic
  * operations, 8 other operations). Reads the state x, the started flags, the enabled
- * flags and the measurements; writes the saturated torque tau and the next state xn.
+ * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
+ * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
+ * and infinity to finite values, so the wrapper tests chk for finiteness too.
  * e_z = Omega (q - ref), Omega = I + alpha S T (G = Omega); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
+ * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
+ * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
+ * and only the small error is carried on, whatever the absolute position. Keep that order
+ * (C q - C ref would lose the error in the rounding of two large products).
  */
 static void gantry2__law(const gantry2_real x[GANTRY2_N_STATES],
                          const gantry2_real started[GANTRY2_N_STATES],
@@ -24,7 +36,8 @@ static void gantry2__law(const gantry2_real x[GANTRY2_N_STATES],
                          const gantry2_real ref[GANTRY2_N_AXES],
                          const gantry2_real dref[GANTRY2_N_AXES],
                          gantry2_real tau[GANTRY2_N_AXES],
-                         gantry2_real xn[GANTRY2_N_STATES])
+                         gantry2_real xn[GANTRY2_N_STATES],
+                         gantry2_real chk[1])
 {
     const gantry2_real v0 = q[0] - ref[0];
     const gantry2_real v1 = 1.8 * v0;
@@ -114,17 +127,23 @@ static void gantry2__law(const gantry2_real x[GANTRY2_N_STATES],
     const gantry2_real v80 = 0.07688365361336422 * v79;
     const gantry2_real v81 = v73 + v80;
     xn[3] = v81;
+    const gantry2_real v82 = v37 + v47;
+    const gantry2_real v83 = v11 + v25;
+    const gantry2_real v84 = v82 + v83;
+    chk[0] = v84;
 }
 
-static int gantry2__all_finite(const gantry2_real *v, int count)
+/* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */
+static int gantry2__count_not_finite(const gantry2_real *v, int count)
 {
     int i;
+    int bad = 0;
     for (i = 0; i < count; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            bad++;
         }
     }
-    return 1;
+    return bad;
 }
 
 void gantry2_init(gantry2_state *s)
@@ -149,32 +168,35 @@ int gantry2_step(gantry2_state *s,
     gantry2_real t[GANTRY2_N_AXES];
     gantry2_real xn[GANTRY2_N_STATES];
     int i;
-    int ok = gantry2__all_finite(q, GANTRY2_N_AXES) && gantry2__all_finite(dq, GANTRY2_N_AXES) &&
-             gantry2__all_finite(ref, GANTRY2_N_AXES) && gantry2__all_finite(dref, GANTRY2_N_AXES);
-    if (ok) {
-        gantry2__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn);
-        ok = gantry2__all_finite(t, GANTRY2_N_AXES) && gantry2__all_finite(xn, GANTRY2_N_STATES);
+    int status = GANTRY2_OK;
+    int bad = gantry2__count_not_finite(q, GANTRY2_N_AXES) + gantry2__count_not_finite(dq, GANTRY2_N_AXES) +
+              gantry2__count_not_finite(ref, GANTRY2_N_AXES) + gantry2__count_not_finite(dref, GANTRY2_N_AXES);
+    if (bad == 0) {
+        gantry2_real chk[1];
+        gantry2__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+        bad = gantry2__count_not_finite(t, GANTRY2_N_AXES) + gantry2__count_not_finite(xn, GANTRY2_N_STATES) +
+              gantry2__count_not_finite(chk, 1);
     }
-    if (!ok) {
+    if (bad != 0) {
         for (i = 0; i < GANTRY2_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        return GANTRY2_NOT_FINITE;
+        status = GANTRY2_NOT_FINITE;
+    } else {
+        for (i = 0; i < GANTRY2_N_STATES; i++) {
+            s->x[i] = xn[i];
+            s->started[i] = 1.0;
+        }
+        for (i = 0; i < GANTRY2_N_AXES; i++) {
+            tau[i] = t[i];
+        }
     }
-    for (i = 0; i < GANTRY2_N_STATES; i++) {
-        s->x[i] = xn[i];
-        s->started[i] = 1.0;
-    }
-    for (i = 0; i < GANTRY2_N_AXES; i++) {
-        tau[i] = t[i];
-    }
-    return GANTRY2_OK;
+    return status;
 }
 
 void gantry2_set_tracking_enabled(gantry2_state *s, int axis, int enabled)
 {
-    if (axis < 0 || axis >= GANTRY2_N_AXES) {
-        return;
+    if ((axis >= 0) && (axis < GANTRY2_N_AXES)) {
+        s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
     }
-    s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
 }

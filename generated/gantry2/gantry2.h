@@ -17,8 +17,14 @@
 
 #define GANTRY2_N_AXES 2
 #define GANTRY2_N_STATES 4
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by gantry2.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define GANTRY2_SAMPLE_TIME 0.0001
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define GANTRY2_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define GANTRY2_SPEC_SHA256 "84fbbd607604b9e775474c85bc78bf0a432d4e10ff3a70cdadc21a14929b7d85"
 /* gantry2.c refuses to compile against a header of another generation. */
 #define GANTRY2_GENERATION 0xf3fa88adUL

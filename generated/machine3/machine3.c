@@ -2,6 +2,12 @@
  * Spec: machine3.yaml (sha256 242e4386d9e57f1c6caf056121740baddb225b96319d76415c13c0b66663df8e). API and contract: machine3.h.
  * Needs only a C99 compiler and <math.h>. Do not build with -ffast-math: the step relies on
  * isfinite() to reject non-finite input.
+ * Portable to 32-bit MCUs: the only integer type is int (indices and counts stay below 2^15),
+ * no 64-bit integers.
+ * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
+ * in software; real: float in the spec gives single-precision code.
+ * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
+ * machine3.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
  */
 #include "machine3.h"
 
@@ -11,10 +17,16 @@
 #error "machine3.h and machine3.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (123 arithmetic
+/* The control law, straight-line code generated from the CasADi design (128 arithmetic
  * operations, 12 other operations). Reads the state x, the started flags, the enabled
- * flags and the measurements; writes the saturated torque tau and the next state xn.
+ * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
+ * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
+ * and infinity to finite values, so the wrapper tests chk for finiteness too.
  * e_z = Omega (q - ref), Omega = I + alpha S T (G = Omega); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
+ * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
+ * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
+ * and only the small error is carried on, whatever the absolute position. Keep that order
+ * (C q - C ref would lose the error in the rounding of two large products).
  */
 static void machine3__law(const machine3_real x[MACHINE3_N_STATES],
                           const machine3_real started[MACHINE3_N_STATES],
@@ -24,7 +36,8 @@ static void machine3__law(const machine3_real x[MACHINE3_N_STATES],
                           const machine3_real ref[MACHINE3_N_AXES],
                           const machine3_real dref[MACHINE3_N_AXES],
                           machine3_real tau[MACHINE3_N_AXES],
-                          machine3_real xn[MACHINE3_N_STATES])
+                          machine3_real xn[MACHINE3_N_STATES],
+                          machine3_real chk[1])
 {
     const machine3_real v0 = q[0] - ref[0];
     const machine3_real v1 = 1.5 * v0;
@@ -170,17 +183,25 @@ static void machine3__law(const machine3_real x[MACHINE3_N_STATES],
     const machine3_real v133 = 0.1392920235749422 * v132;
     const machine3_real v134 = v126 + v133;
     xn[5] = v134;
+    const machine3_real v135 = v58 + v70;
+    const machine3_real v136 = v135 + v82;
+    const machine3_real v137 = v17 + v31;
+    const machine3_real v138 = v137 + v46;
+    const machine3_real v139 = v136 + v138;
+    chk[0] = v139;
 }
 
-static int machine3__all_finite(const machine3_real *v, int count)
+/* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */
+static int machine3__count_not_finite(const machine3_real *v, int count)
 {
     int i;
+    int bad = 0;
     for (i = 0; i < count; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            bad++;
         }
     }
-    return 1;
+    return bad;
 }
 
 void machine3_init(machine3_state *s)
@@ -205,32 +226,35 @@ int machine3_step(machine3_state *s,
     machine3_real t[MACHINE3_N_AXES];
     machine3_real xn[MACHINE3_N_STATES];
     int i;
-    int ok = machine3__all_finite(q, MACHINE3_N_AXES) && machine3__all_finite(dq, MACHINE3_N_AXES) &&
-             machine3__all_finite(ref, MACHINE3_N_AXES) && machine3__all_finite(dref, MACHINE3_N_AXES);
-    if (ok) {
-        machine3__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn);
-        ok = machine3__all_finite(t, MACHINE3_N_AXES) && machine3__all_finite(xn, MACHINE3_N_STATES);
+    int status = MACHINE3_OK;
+    int bad = machine3__count_not_finite(q, MACHINE3_N_AXES) + machine3__count_not_finite(dq, MACHINE3_N_AXES) +
+              machine3__count_not_finite(ref, MACHINE3_N_AXES) + machine3__count_not_finite(dref, MACHINE3_N_AXES);
+    if (bad == 0) {
+        machine3_real chk[1];
+        machine3__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+        bad = machine3__count_not_finite(t, MACHINE3_N_AXES) + machine3__count_not_finite(xn, MACHINE3_N_STATES) +
+              machine3__count_not_finite(chk, 1);
     }
-    if (!ok) {
+    if (bad != 0) {
         for (i = 0; i < MACHINE3_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        return MACHINE3_NOT_FINITE;
+        status = MACHINE3_NOT_FINITE;
+    } else {
+        for (i = 0; i < MACHINE3_N_STATES; i++) {
+            s->x[i] = xn[i];
+            s->started[i] = 1.0;
+        }
+        for (i = 0; i < MACHINE3_N_AXES; i++) {
+            tau[i] = t[i];
+        }
     }
-    for (i = 0; i < MACHINE3_N_STATES; i++) {
-        s->x[i] = xn[i];
-        s->started[i] = 1.0;
-    }
-    for (i = 0; i < MACHINE3_N_AXES; i++) {
-        tau[i] = t[i];
-    }
-    return MACHINE3_OK;
+    return status;
 }
 
 void machine3_set_tracking_enabled(machine3_state *s, int axis, int enabled)
 {
-    if (axis < 0 || axis >= MACHINE3_N_AXES) {
-        return;
+    if ((axis >= 0) && (axis < MACHINE3_N_AXES)) {
+        s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
     }
-    s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
 }

@@ -17,8 +17,14 @@
 
 #define MACHINE3_N_AXES 3
 #define MACHINE3_N_STATES 6
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by machine3.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define MACHINE3_SAMPLE_TIME 0.0001
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define MACHINE3_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define MACHINE3_SPEC_SHA256 "242e4386d9e57f1c6caf056121740baddb225b96319d76415c13c0b66663df8e"
 /* machine3.c refuses to compile against a header of another generation. */
 #define MACHINE3_GENERATION 0xd9327ca6UL

@@ -2,6 +2,12 @@
  * Spec: paper4_coupled_control.yaml (sha256 ab8503b3154f466b3d749ff1220045f7eeeceb6eafe49acf98e2ab21be7d7bc6). API and contract: paper4_coupled_control.h.
  * Needs only a C99 compiler and <math.h>. Do not build with -ffast-math: the step relies on
  * isfinite() to reject non-finite input.
+ * Portable to 32-bit MCUs: the only integer type is int (indices and counts stay below 2^15),
+ * no 64-bit integers.
+ * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
+ * in software; real: float in the spec gives single-precision code.
+ * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
+ * paper4_coupled_control.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
  */
 #include "paper4_coupled_control.h"
 
@@ -11,10 +17,16 @@
 #error "paper4_coupled_control.h and paper4_coupled_control.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (216 arithmetic
+/* The control law, straight-line code generated from the CasADi design (223 arithmetic
  * operations, 12 other operations). Reads the state x, the started flags, the enabled
- * flags and the measurements; writes the saturated torque tau and the next state xn.
+ * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
+ * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
+ * and infinity to finite values, so the wrapper tests chk for finiteness too.
  * tracking loop on e = q - ref and sync loop on e_s = T e, tau = A_n f_q + lambda A_n T^-1 f_s + tauhat; sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
+ * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
+ * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
+ * and only the small error is carried on, whatever the absolute position. Keep that order
+ * (C q - C ref would lose the error in the rounding of two large products).
  */
 static void paper4_coupled_control__law(const paper4_coupled_control_real x[PAPER4_COUPLED_CONTROL_N_STATES],
                                         const paper4_coupled_control_real started[PAPER4_COUPLED_CONTROL_N_STATES],
@@ -24,7 +36,8 @@ static void paper4_coupled_control__law(const paper4_coupled_control_real x[PAPE
                                         const paper4_coupled_control_real ref[PAPER4_COUPLED_CONTROL_N_AXES],
                                         const paper4_coupled_control_real dref[PAPER4_COUPLED_CONTROL_N_AXES],
                                         paper4_coupled_control_real tau[PAPER4_COUPLED_CONTROL_N_AXES],
-                                        paper4_coupled_control_real xn[PAPER4_COUPLED_CONTROL_N_STATES])
+                                        paper4_coupled_control_real xn[PAPER4_COUPLED_CONTROL_N_STATES],
+                                        paper4_coupled_control_real chk[1])
 {
     const paper4_coupled_control_real v0 = q[0] - ref[0];
     const paper4_coupled_control_real v1 = 250.0 * v0;
@@ -208,79 +221,89 @@ static void paper4_coupled_control__law(const paper4_coupled_control_real x[PAPE
     xn[3] = v171;
     const paper4_coupled_control_real v172 = v6 + v4;
     const paper4_coupled_control_real v173 = v77 / 0.001;
-    const paper4_coupled_control_real v174 = v173 - v75;
-    const paper4_coupled_control_real v175 = v174 - v172;
-    const paper4_coupled_control_real v176 = 2413.0155873572353 * v3;
-    const paper4_coupled_control_real v177 = v175 + v176;
-    const paper4_coupled_control_real v178 = 0.0687709442396812 * v177;
-    const paper4_coupled_control_real v179 = v172 + v178;
-    xn[4] = v179;
-    const paper4_coupled_control_real v180 = v86 + v84;
-    const paper4_coupled_control_real v181 = v99 / 0.001;
-    const paper4_coupled_control_real v182 = v181 - v97;
-    const paper4_coupled_control_real v183 = v182 - v180;
-    const paper4_coupled_control_real v184 = 2413.0155873572353 * v83;
-    const paper4_coupled_control_real v185 = v183 + v184;
-    const paper4_coupled_control_real v186 = 0.0687709442396812 * v185;
-    const paper4_coupled_control_real v187 = v180 + v186;
-    xn[5] = v187;
-    const paper4_coupled_control_real v188 = v108 + v106;
-    const paper4_coupled_control_real v189 = v121 / 0.001;
-    const paper4_coupled_control_real v190 = v189 - v119;
-    const paper4_coupled_control_real v191 = v190 - v188;
-    const paper4_coupled_control_real v192 = 2413.0155873572353 * v105;
-    const paper4_coupled_control_real v193 = v191 + v192;
-    const paper4_coupled_control_real v194 = 0.0687709442396812 * v193;
-    const paper4_coupled_control_real v195 = v188 + v194;
-    xn[6] = v195;
-    const paper4_coupled_control_real v196 = v130 + v128;
-    const paper4_coupled_control_real v197 = v143 / 0.001;
-    const paper4_coupled_control_real v198 = v197 - v141;
-    const paper4_coupled_control_real v199 = v198 - v196;
-    const paper4_coupled_control_real v200 = 2413.0155873572353 * v127;
-    const paper4_coupled_control_real v201 = v199 + v200;
-    const paper4_coupled_control_real v202 = 0.0687709442396812 * v201;
-    const paper4_coupled_control_real v203 = v196 + v202;
-    xn[7] = v203;
-    const paper4_coupled_control_real v204 = v27 + v25;
-    const paper4_coupled_control_real v205 = v29 - v204;
-    const paper4_coupled_control_real v206 = 2413.0155873572353 * v24;
-    const paper4_coupled_control_real v207 = v205 + v206;
-    const paper4_coupled_control_real v208 = 0.0687709442396812 * v207;
-    const paper4_coupled_control_real v209 = v204 + v208;
-    xn[8] = v209;
-    const paper4_coupled_control_real v210 = v41 + v39;
-    const paper4_coupled_control_real v211 = v43 - v210;
-    const paper4_coupled_control_real v212 = 2413.0155873572353 * v38;
-    const paper4_coupled_control_real v213 = v211 + v212;
-    const paper4_coupled_control_real v214 = 0.0687709442396812 * v213;
-    const paper4_coupled_control_real v215 = v210 + v214;
-    xn[9] = v215;
-    const paper4_coupled_control_real v216 = v56 + v54;
-    const paper4_coupled_control_real v217 = v58 - v216;
-    const paper4_coupled_control_real v218 = 2413.0155873572353 * v53;
-    const paper4_coupled_control_real v219 = v217 + v218;
-    const paper4_coupled_control_real v220 = 0.0687709442396812 * v219;
-    const paper4_coupled_control_real v221 = v216 + v220;
-    xn[10] = v221;
-    const paper4_coupled_control_real v222 = v71 + v69;
-    const paper4_coupled_control_real v223 = v73 - v222;
-    const paper4_coupled_control_real v224 = 2413.0155873572353 * v68;
-    const paper4_coupled_control_real v225 = v223 + v224;
-    const paper4_coupled_control_real v226 = 0.0687709442396812 * v225;
-    const paper4_coupled_control_real v227 = v222 + v226;
-    xn[11] = v227;
+    const paper4_coupled_control_real v174 = v173 - v172;
+    const paper4_coupled_control_real v175 = 2413.0155873572353 * v3;
+    const paper4_coupled_control_real v176 = v174 + v175;
+    const paper4_coupled_control_real v177 = 0.0687709442396812 * v176;
+    const paper4_coupled_control_real v178 = v172 + v177;
+    xn[4] = v178;
+    const paper4_coupled_control_real v179 = v86 + v84;
+    const paper4_coupled_control_real v180 = v99 / 0.001;
+    const paper4_coupled_control_real v181 = v180 - v179;
+    const paper4_coupled_control_real v182 = 2413.0155873572353 * v83;
+    const paper4_coupled_control_real v183 = v181 + v182;
+    const paper4_coupled_control_real v184 = 0.0687709442396812 * v183;
+    const paper4_coupled_control_real v185 = v179 + v184;
+    xn[5] = v185;
+    const paper4_coupled_control_real v186 = v108 + v106;
+    const paper4_coupled_control_real v187 = v121 / 0.001;
+    const paper4_coupled_control_real v188 = v187 - v186;
+    const paper4_coupled_control_real v189 = 2413.0155873572353 * v105;
+    const paper4_coupled_control_real v190 = v188 + v189;
+    const paper4_coupled_control_real v191 = 0.0687709442396812 * v190;
+    const paper4_coupled_control_real v192 = v186 + v191;
+    xn[6] = v192;
+    const paper4_coupled_control_real v193 = v130 + v128;
+    const paper4_coupled_control_real v194 = v143 / 0.001;
+    const paper4_coupled_control_real v195 = v194 - v193;
+    const paper4_coupled_control_real v196 = 2413.0155873572353 * v127;
+    const paper4_coupled_control_real v197 = v195 + v196;
+    const paper4_coupled_control_real v198 = 0.0687709442396812 * v197;
+    const paper4_coupled_control_real v199 = v193 + v198;
+    xn[7] = v199;
+    const paper4_coupled_control_real v200 = v27 + v25;
+    const paper4_coupled_control_real v201 = v29 - v200;
+    const paper4_coupled_control_real v202 = 2413.0155873572353 * v24;
+    const paper4_coupled_control_real v203 = v201 + v202;
+    const paper4_coupled_control_real v204 = 0.0687709442396812 * v203;
+    const paper4_coupled_control_real v205 = v200 + v204;
+    xn[8] = v205;
+    const paper4_coupled_control_real v206 = v41 + v39;
+    const paper4_coupled_control_real v207 = v43 - v206;
+    const paper4_coupled_control_real v208 = 2413.0155873572353 * v38;
+    const paper4_coupled_control_real v209 = v207 + v208;
+    const paper4_coupled_control_real v210 = 0.0687709442396812 * v209;
+    const paper4_coupled_control_real v211 = v206 + v210;
+    xn[9] = v211;
+    const paper4_coupled_control_real v212 = v56 + v54;
+    const paper4_coupled_control_real v213 = v58 - v212;
+    const paper4_coupled_control_real v214 = 2413.0155873572353 * v53;
+    const paper4_coupled_control_real v215 = v213 + v214;
+    const paper4_coupled_control_real v216 = 0.0687709442396812 * v215;
+    const paper4_coupled_control_real v217 = v212 + v216;
+    xn[10] = v217;
+    const paper4_coupled_control_real v218 = v71 + v69;
+    const paper4_coupled_control_real v219 = v73 - v218;
+    const paper4_coupled_control_real v220 = 2413.0155873572353 * v68;
+    const paper4_coupled_control_real v221 = v219 + v220;
+    const paper4_coupled_control_real v222 = 0.0687709442396812 * v221;
+    const paper4_coupled_control_real v223 = v218 + v222;
+    xn[11] = v223;
+    const paper4_coupled_control_real v224 = v81 + v103;
+    const paper4_coupled_control_real v225 = v224 + v125;
+    const paper4_coupled_control_real v226 = v225 + v147;
+    const paper4_coupled_control_real v227 = v3 + v83;
+    const paper4_coupled_control_real v228 = v227 + v105;
+    const paper4_coupled_control_real v229 = v228 + v127;
+    const paper4_coupled_control_real v230 = v24 + v38;
+    const paper4_coupled_control_real v231 = v230 + v53;
+    const paper4_coupled_control_real v232 = v231 + v68;
+    const paper4_coupled_control_real v233 = v229 + v232;
+    const paper4_coupled_control_real v234 = v226 + v233;
+    chk[0] = v234;
 }
 
-static int paper4_coupled_control__all_finite(const paper4_coupled_control_real *v, int count)
+/* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */
+static int paper4_coupled_control__count_not_finite(const paper4_coupled_control_real *v, int count)
 {
     int i;
+    int bad = 0;
     for (i = 0; i < count; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            bad++;
         }
     }
-    return 1;
+    return bad;
 }
 
 void paper4_coupled_control_init(paper4_coupled_control_state *s)
@@ -305,35 +328,38 @@ int paper4_coupled_control_step(paper4_coupled_control_state *s,
     paper4_coupled_control_real t[PAPER4_COUPLED_CONTROL_N_AXES];
     paper4_coupled_control_real xn[PAPER4_COUPLED_CONTROL_N_STATES];
     int i;
-    int ok = paper4_coupled_control__all_finite(q, PAPER4_COUPLED_CONTROL_N_AXES) && paper4_coupled_control__all_finite(dq, PAPER4_COUPLED_CONTROL_N_AXES) &&
-             paper4_coupled_control__all_finite(ref, PAPER4_COUPLED_CONTROL_N_AXES) && paper4_coupled_control__all_finite(dref, PAPER4_COUPLED_CONTROL_N_AXES);
-    if (ok) {
-        paper4_coupled_control__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn);
-        ok = paper4_coupled_control__all_finite(t, PAPER4_COUPLED_CONTROL_N_AXES) && paper4_coupled_control__all_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES);
+    int status = PAPER4_COUPLED_CONTROL_OK;
+    int bad = paper4_coupled_control__count_not_finite(q, PAPER4_COUPLED_CONTROL_N_AXES) + paper4_coupled_control__count_not_finite(dq, PAPER4_COUPLED_CONTROL_N_AXES) +
+              paper4_coupled_control__count_not_finite(ref, PAPER4_COUPLED_CONTROL_N_AXES) + paper4_coupled_control__count_not_finite(dref, PAPER4_COUPLED_CONTROL_N_AXES);
+    if (bad == 0) {
+        paper4_coupled_control_real chk[1];
+        paper4_coupled_control__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+        bad = paper4_coupled_control__count_not_finite(t, PAPER4_COUPLED_CONTROL_N_AXES) + paper4_coupled_control__count_not_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES) +
+              paper4_coupled_control__count_not_finite(chk, 1);
     }
-    if (!ok) {
+    if (bad != 0) {
         for (i = 0; i < PAPER4_COUPLED_CONTROL_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        return PAPER4_COUPLED_CONTROL_NOT_FINITE;
+        status = PAPER4_COUPLED_CONTROL_NOT_FINITE;
+    } else {
+        for (i = 0; i < PAPER4_COUPLED_CONTROL_N_STATES; i++) {
+            s->x[i] = xn[i];
+            s->started[i] = 1.0;
+        }
+        for (i = 0; i < PAPER4_COUPLED_CONTROL_N_AXES; i++) {
+            tau[i] = t[i];
+        }
     }
-    for (i = 0; i < PAPER4_COUPLED_CONTROL_N_STATES; i++) {
-        s->x[i] = xn[i];
-        s->started[i] = 1.0;
-    }
-    for (i = 0; i < PAPER4_COUPLED_CONTROL_N_AXES; i++) {
-        tau[i] = t[i];
-    }
-    return PAPER4_COUPLED_CONTROL_OK;
+    return status;
 }
 
 void paper4_coupled_control_set_tracking_enabled(paper4_coupled_control_state *s, int axis, int enabled)
 {
-    if (axis < 0 || axis >= PAPER4_COUPLED_CONTROL_N_AXES) {
-        return;
+    if ((axis >= 0) && (axis < PAPER4_COUPLED_CONTROL_N_AXES)) {
+        if ((enabled != 0) && (s->enabled[axis] == 0.0)) {
+            s->started[4 + axis] = 0.0;   /* the axis's tracking observer restarts at zero */
+        }
+        s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
     }
-    if (enabled != 0 && s->enabled[axis] == 0.0) {
-        s->started[4 + axis] = 0.0;   /* the axis's tracking observer restarts at zero */
-    }
-    s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
 }

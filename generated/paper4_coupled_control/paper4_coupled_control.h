@@ -17,8 +17,14 @@
 
 #define PAPER4_COUPLED_CONTROL_N_AXES 4
 #define PAPER4_COUPLED_CONTROL_N_STATES 12
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_coupled_control.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_COUPLED_CONTROL_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_COUPLED_CONTROL_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_COUPLED_CONTROL_SPEC_SHA256 "ab8503b3154f466b3d749ff1220045f7eeeceb6eafe49acf98e2ab21be7d7bc6"
 /* paper4_coupled_control.c refuses to compile against a header of another generation. */
 #define PAPER4_COUPLED_CONTROL_GENERATION 0x8a860102UL

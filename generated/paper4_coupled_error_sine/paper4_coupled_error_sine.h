@@ -17,8 +17,14 @@
 
 #define PAPER4_COUPLED_ERROR_SINE_N_AXES 4
 #define PAPER4_COUPLED_ERROR_SINE_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_coupled_error_sine.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_COUPLED_ERROR_SINE_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_COUPLED_ERROR_SINE_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_COUPLED_ERROR_SINE_SPEC_SHA256 "604c87487bac8dbe4a06093e563398139045db85d3fe514d0077fd548a2353a3"
 /* paper4_coupled_error_sine.c refuses to compile against a header of another generation. */
 #define PAPER4_COUPLED_ERROR_SINE_GENERATION 0xc6bb1bbeUL

@@ -2,6 +2,13 @@
  * Spec: paper4_finite_time.yaml (sha256 66a81708516add4e9c6812bff6548579c65cb66bd1a625e24c64c7e0dabef857). API and contract: paper4_finite_time.h.
  * Needs only a C99 compiler and <math.h>. Do not build with -ffast-math: the step relies on
  * isfinite() to reject non-finite input.
+ * Portable to 32-bit MCUs: the only integer type is int (indices and counts stay below 2^15),
+ * no 64-bit integers.
+ * real = float: every literal carries the f suffix and the math functions are the float ones
+ * (sqrtf, fabsf, fminf, ...): nothing is promoted to double, a single-precision FPU
+ * suffices (Cortex-M4F: -mfloat-abi=hard -mfpu=fpv4-sp-d16).
+ * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
+ * paper4_finite_time.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
  */
 #include "paper4_finite_time.h"
 
@@ -11,10 +18,18 @@
 #error "paper4_finite_time.h and paper4_finite_time.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (120 arithmetic
+/* The control law, straight-line code generated from the CasADi design (127 arithmetic
  * operations, 48 other operations). Reads the state x, the started flags, the enabled
- * flags and the measurements; writes the saturated torque tau and the next state xn.
+ * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
+ * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
+ * and infinity to finite values, so the wrapper tests chk for finiteness too.
  * e_z = q - ref (G = I); sigma = C e_z + de_z; Psi = K |sigma|^rho sign(sigma), linear inside phi; with a disturbance observer per axis.
+ * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
+ * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
+ * and only the small error is carried on, whatever the absolute position. Keep that order
+ * (C q - C ref would lose the error in the rounding of two large products).
+ * With float, what remains is the rounding of q and ref themselves: their spacing is
+ * 6.1e-05 rad at |q| = 1000 rad, under one encoder count (1/14016 rad = 7.1e-05 rad).
  */
 static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINITE_TIME_N_STATES],
                                     const paper4_finite_time_real started[PAPER4_FINITE_TIME_N_STATES],
@@ -24,7 +39,8 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
                                     const paper4_finite_time_real ref[PAPER4_FINITE_TIME_N_AXES],
                                     const paper4_finite_time_real dref[PAPER4_FINITE_TIME_N_AXES],
                                     paper4_finite_time_real tau[PAPER4_FINITE_TIME_N_AXES],
-                                    paper4_finite_time_real xn[PAPER4_FINITE_TIME_N_STATES])
+                                    paper4_finite_time_real xn[PAPER4_FINITE_TIME_N_STATES],
+                                    paper4_finite_time_real chk[1])
 {
     const paper4_finite_time_real v0 = q[0] - ref[0];
     const paper4_finite_time_real v1 = 250.0f * v0;
@@ -206,17 +222,27 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
     const paper4_finite_time_real v166 = 0.068770945f * v165;
     const paper4_finite_time_real v167 = v160 + v166;
     xn[7] = v167;
+    const paper4_finite_time_real v168 = v25 + v53;
+    const paper4_finite_time_real v169 = v168 + v81;
+    const paper4_finite_time_real v170 = v169 + v109;
+    const paper4_finite_time_real v171 = v3 + v31;
+    const paper4_finite_time_real v172 = v171 + v59;
+    const paper4_finite_time_real v173 = v172 + v87;
+    const paper4_finite_time_real v174 = v170 + v173;
+    chk[0] = v174;
 }
 
-static int paper4_finite_time__all_finite(const paper4_finite_time_real *v, int count)
+/* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */
+static int paper4_finite_time__count_not_finite(const paper4_finite_time_real *v, int count)
 {
     int i;
+    int bad = 0;
     for (i = 0; i < count; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            bad++;
         }
     }
-    return 1;
+    return bad;
 }
 
 void paper4_finite_time_init(paper4_finite_time_state *s)
@@ -241,35 +267,38 @@ int paper4_finite_time_step(paper4_finite_time_state *s,
     paper4_finite_time_real t[PAPER4_FINITE_TIME_N_AXES];
     paper4_finite_time_real xn[PAPER4_FINITE_TIME_N_STATES];
     int i;
-    int ok = paper4_finite_time__all_finite(q, PAPER4_FINITE_TIME_N_AXES) && paper4_finite_time__all_finite(dq, PAPER4_FINITE_TIME_N_AXES) &&
-             paper4_finite_time__all_finite(ref, PAPER4_FINITE_TIME_N_AXES) && paper4_finite_time__all_finite(dref, PAPER4_FINITE_TIME_N_AXES);
-    if (ok) {
-        paper4_finite_time__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn);
-        ok = paper4_finite_time__all_finite(t, PAPER4_FINITE_TIME_N_AXES) && paper4_finite_time__all_finite(xn, PAPER4_FINITE_TIME_N_STATES);
+    int status = PAPER4_FINITE_TIME_OK;
+    int bad = paper4_finite_time__count_not_finite(q, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(dq, PAPER4_FINITE_TIME_N_AXES) +
+              paper4_finite_time__count_not_finite(ref, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(dref, PAPER4_FINITE_TIME_N_AXES);
+    if (bad == 0) {
+        paper4_finite_time_real chk[1];
+        paper4_finite_time__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+        bad = paper4_finite_time__count_not_finite(t, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(xn, PAPER4_FINITE_TIME_N_STATES) +
+              paper4_finite_time__count_not_finite(chk, 1);
     }
-    if (!ok) {
+    if (bad != 0) {
         for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
             tau[i] = 0.0f;
         }
-        return PAPER4_FINITE_TIME_NOT_FINITE;
+        status = PAPER4_FINITE_TIME_NOT_FINITE;
+    } else {
+        for (i = 0; i < PAPER4_FINITE_TIME_N_STATES; i++) {
+            s->x[i] = xn[i];
+            s->started[i] = 1.0f;
+        }
+        for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
+            tau[i] = t[i];
+        }
     }
-    for (i = 0; i < PAPER4_FINITE_TIME_N_STATES; i++) {
-        s->x[i] = xn[i];
-        s->started[i] = 1.0f;
-    }
-    for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
-        tau[i] = t[i];
-    }
-    return PAPER4_FINITE_TIME_OK;
+    return status;
 }
 
 void paper4_finite_time_set_tracking_enabled(paper4_finite_time_state *s, int axis, int enabled)
 {
-    if (axis < 0 || axis >= PAPER4_FINITE_TIME_N_AXES) {
-        return;
+    if ((axis >= 0) && (axis < PAPER4_FINITE_TIME_N_AXES)) {
+        if ((enabled != 0) && (s->enabled[axis] == 0.0f)) {
+            s->started[4 + axis] = 0.0f;   /* the axis's tracking observer restarts at zero */
+        }
+        s->enabled[axis] = (enabled != 0) ? 1.0f : 0.0f;
     }
-    if (enabled != 0 && s->enabled[axis] == 0.0f) {
-        s->started[4 + axis] = 0.0f;   /* the axis's tracking observer restarts at zero */
-    }
-    s->enabled[axis] = (enabled != 0) ? 1.0f : 0.0f;
 }

@@ -17,8 +17,14 @@
 
 #define PAPER4_FINITE_TIME_N_AXES 4
 #define PAPER4_FINITE_TIME_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_finite_time.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_FINITE_TIME_SAMPLE_TIME 2.85e-05f
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_FINITE_TIME_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_FINITE_TIME_SPEC_SHA256 "66a81708516add4e9c6812bff6548579c65cb66bd1a625e24c64c7e0dabef857"
 /* paper4_finite_time.c refuses to compile against a header of another generation. */
 #define PAPER4_FINITE_TIME_GENERATION 0x29cf3569UL

@@ -6,13 +6,18 @@
  *   a_k s_k q_k'' = tau_k - b_k w_k - c_k tanh(w_k / 0.01) - k_c (springs to the neighbours)
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = 0.
- * Usage: paper4_finite_time_sim OUT.csv   writes one row every 21 samples (t, ref, q, dq, tau per
- * axis, status) and prints a one-line JSON summary (computed at every sample) to stdout.
+ * Usage: paper4_finite_time_sim OUT.csv [PLANT]   writes one row every 21 samples (t, ref, q, dq,
+ * tau per axis, status) and prints a one-line JSON summary (computed at every sample) to stdout.
+ * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
+ * inertia[N] viscous[N] coulomb[N] load[N] step_torque[N] spring (true values, SI units); "-"
+ * keeps the spec's. AXIS STEP, optional, replace the spec's events by the loss of that axis's
+ * tracking controller at that sample.
  */
 #include "paper4_finite_time.h"
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define N PAPER4_FINITE_TIME_N_AXES
@@ -22,13 +27,18 @@
 #define COULOMB_WIDTH 0.01
 #define TWO_PI 6.283185307179586
 
-static const double inertia[N] = { 0.0012, 0.00085, 0.0013000000000000002, 0.0009000000000000001 };
-static const double viscous[N] = { 0.002, 0.002, 0.002, 0.002 };
-static const double coulomb[N] = { 0.02, 0.02, 0.02, 0.02 };
-static const double load[N] = { 0.0, 0.0, 0.0, 0.0 };
-static const double step_torque[N] = { 0.0, 0.0, 0.0, 0.0 };
+struct plant {
+    double inertia[N], viscous[N], coulomb[N], load[N], step_torque[N], spring;
+};
+static const struct plant spec_plant = {
+    { 0.0012, 0.00085, 0.0013000000000000002, 0.0009000000000000001 },
+    { 0.002, 0.002, 0.002, 0.002 },
+    { 0.02, 0.02, 0.02, 0.02 },
+    { 0.0, 0.0, 0.0, 0.0 },
+    { 0.0, 0.0, 0.0, 0.0 },
+    0.0
+};
 static const double ref_value[N] = { 1.0, 2.0, 3.0, 4.0 };
-static const double spring = 0.0;
 static const double step_at = -1.0;     /* s; negative: no step disturbance */
 static const double ref_frequency = 0.0;   /* Hz; 0: constant reference */
 static const double counts_per_rad = 14016.0;   /* 0: ideal position sensor */
@@ -37,36 +47,37 @@ static const double velocity_filter = 0.05540593063347665;   /* 0: exact velocit
 struct event { long step; int axis; int enabled; };
 #define N_EVENTS 0
 
-static void deriv(double t, const double q[N], const double w[N], const double tau[N], double dq[N], double dw[N])
+static void deriv(const struct plant *p, double t, const double q[N], const double w[N], const double tau[N],
+                  double dq[N], double dw[N])
 {
     int k;
     for (k = 0; k < N; k++) {
-        double f = tau[k] - viscous[k] * w[k] - coulomb[k] * tanh(w[k] / COULOMB_WIDTH) - load[k];
+        double f = tau[k] - p->viscous[k] * w[k] - p->coulomb[k] * tanh(w[k] / COULOMB_WIDTH) - p->load[k];
         if (k > 0) {
-            f -= spring * (q[k] - q[k - 1]);
+            f -= p->spring * (q[k] - q[k - 1]);
         }
         if (k < N - 1) {
-            f -= spring * (q[k] - q[k + 1]);
+            f -= p->spring * (q[k] - q[k + 1]);
         }
         if (step_at >= 0.0 && t >= step_at) {
-            f -= step_torque[k];
+            f -= p->step_torque[k];
         }
         dq[k] = w[k];
-        dw[k] = f / inertia[k];
+        dw[k] = f / p->inertia[k];
     }
 }
 
-static void rk4(double t, double q[N], double w[N], const double tau[N])
+static void rk4(const struct plant *p, double t, double q[N], double w[N], const double tau[N])
 {
     double k1q[N], k1w[N], k2q[N], k2w[N], k3q[N], k3w[N], k4q[N], k4w[N], tq[N], tw[N];
     int k;
-    deriv(t, q, w, tau, k1q, k1w);
+    deriv(p, t, q, w, tau, k1q, k1w);
     for (k = 0; k < N; k++) { tq[k] = q[k] + 0.5 * TS * k1q[k]; tw[k] = w[k] + 0.5 * TS * k1w[k]; }
-    deriv(t + 0.5 * TS, tq, tw, tau, k2q, k2w);
+    deriv(p, t + 0.5 * TS, tq, tw, tau, k2q, k2w);
     for (k = 0; k < N; k++) { tq[k] = q[k] + 0.5 * TS * k2q[k]; tw[k] = w[k] + 0.5 * TS * k2w[k]; }
-    deriv(t + 0.5 * TS, tq, tw, tau, k3q, k3w);
+    deriv(p, t + 0.5 * TS, tq, tw, tau, k3q, k3w);
     for (k = 0; k < N; k++) { tq[k] = q[k] + TS * k3q[k]; tw[k] = w[k] + TS * k3w[k]; }
-    deriv(t + TS, tq, tw, tau, k4q, k4w);
+    deriv(p, t + TS, tq, tw, tau, k4q, k4w);
     for (k = 0; k < N; k++) {
         q[k] += TS / 6.0 * (k1q[k] + 2.0 * k2q[k] + 2.0 * k3q[k] + k4q[k]);
         w[k] += TS / 6.0 * (k1w[k] + 2.0 * k2w[k] + 2.0 * k3w[k] + k4w[k]);
@@ -85,10 +96,41 @@ int main(int argc, char **argv)
     paper4_finite_time_real cq[N], cdq[N], cref[N], cdref[N], ctau[N];
     long k, rejected = 0;
     int i, status = 0;
+    int next_event = 0, lose_axis = -1;
+    long lose_step = -1;
     FILE *out;
-    if (argc != 2) {
-        fprintf(stderr, "usage: %s OUT.csv\n", argv[0]);
+    struct plant plant = spec_plant;
+    if (argc != 2 && argc != 3 && argc != 5) {
+        fprintf(stderr, "usage: %s OUT.csv [PLANT|- [AXIS STEP]]\n", argv[0]);
         return 2;
+    }
+    if (argc == 5) {
+        lose_axis = atoi(argv[3]);
+        lose_step = atol(argv[4]);
+    }
+    if (argc >= 3 && strcmp(argv[2], "-") != 0) {
+        double *fields[5];
+        FILE *in = fopen(argv[2], "r");
+        int j;
+        fields[0] = plant.inertia; fields[1] = plant.viscous; fields[2] = plant.coulomb;
+        fields[3] = plant.load; fields[4] = plant.step_torque;
+        if (in == NULL) {
+            perror(argv[2]);
+            return 2;
+        }
+        for (j = 0; j < 5 * N; j++) {
+            if (fscanf(in, "%lf", &fields[j / N][j % N]) != 1) {
+                fprintf(stderr, "%s: expected %d numbers\n", argv[2], 5 * N + 1);
+                fclose(in);
+                return 2;
+            }
+        }
+        if (fscanf(in, "%lf", &plant.spring) != 1) {
+            fprintf(stderr, "%s: expected %d numbers\n", argv[2], 5 * N + 1);
+            fclose(in);
+            return 2;
+        }
+        fclose(in);
     }
     out = strcmp(argv[1], "-") == 0 ? stdout : fopen(argv[1], "w");
     if (out == NULL) {
@@ -102,6 +144,13 @@ int main(int argc, char **argv)
     }
     for (k = 0; k <= STEPS; k++) {
         const double t = (double)k * TS;
+        if (lose_axis >= 0) {
+            if (k == lose_step) {
+                paper4_finite_time_set_tracking_enabled(&ctl, lose_axis, 0);
+            }
+        } else {
+            (void)next_event;
+        }
         for (i = 0; i < N; i++) {
             const double qm = measure(q[i]);
             double r = ref_value[i], dr = 0.0;
@@ -138,7 +187,7 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
             fprintf(out, ",%d\n", status);
         }
-        rk4(t, q, w, tau);
+        rk4(&plant, t, q, w, tau);
     }
     if (out != stdout) {
         fclose(out);

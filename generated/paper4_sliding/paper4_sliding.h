@@ -17,8 +17,14 @@
 
 #define PAPER4_SLIDING_N_AXES 4
 #define PAPER4_SLIDING_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_sliding.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_SLIDING_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_SLIDING_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_SLIDING_SPEC_SHA256 "61ad379943dc6399e7fdbec5db8a3f0cf95876c3afd11231fc3182a9ba908289"
 /* paper4_sliding.c refuses to compile against a header of another generation. */
 #define PAPER4_SLIDING_GENERATION 0xffcf46cfUL

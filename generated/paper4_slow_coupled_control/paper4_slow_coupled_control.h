@@ -17,8 +17,14 @@
 
 #define PAPER4_SLOW_COUPLED_CONTROL_N_AXES 4
 #define PAPER4_SLOW_COUPLED_CONTROL_N_STATES 12
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_slow_coupled_control.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_SLOW_COUPLED_CONTROL_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_SLOW_COUPLED_CONTROL_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_SLOW_COUPLED_CONTROL_SPEC_SHA256 "b45210181d9cd8ab82379a55222717b7215996fc1a99494da898b364a4063674"
 /* paper4_slow_coupled_control.c refuses to compile against a header of another generation. */
 #define PAPER4_SLOW_COUPLED_CONTROL_GENERATION 0x01990894UL

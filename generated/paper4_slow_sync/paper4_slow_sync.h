@@ -17,8 +17,14 @@
 
 #define PAPER4_SLOW_SYNC_N_AXES 4
 #define PAPER4_SLOW_SYNC_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_slow_sync.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_SLOW_SYNC_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_SLOW_SYNC_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_SLOW_SYNC_SPEC_SHA256 "78aec251377af695d6ed4d08618157b450d8015ef833d643c9b7041b379742db"
 /* paper4_slow_sync.c refuses to compile against a header of another generation. */
 #define PAPER4_SLOW_SYNC_GENERATION 0xd04118f3UL

@@ -17,8 +17,14 @@
 
 #define PAPER4_SLOW_TRACKING_N_AXES 4
 #define PAPER4_SLOW_TRACKING_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_slow_tracking.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_SLOW_TRACKING_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_SLOW_TRACKING_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_SLOW_TRACKING_SPEC_SHA256 "3364fdf0d9e6d0d1b38031d2f1f8f5db4343991cd310131fbfb11e6b68ec1ec4"
 /* paper4_slow_tracking.c refuses to compile against a header of another generation. */
 #define PAPER4_SLOW_TRACKING_GENERATION 0xc3faf0cfUL

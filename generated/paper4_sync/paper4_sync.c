@@ -2,6 +2,12 @@
  * Spec: paper4_sync.yaml (sha256 2578eaad7f77296d3bd4e860dfa7e24e7eb5584da57e281c16f96c37262ffc4e). API and contract: paper4_sync.h.
  * Needs only a C99 compiler and <math.h>. Do not build with -ffast-math: the step relies on
  * isfinite() to reject non-finite input.
+ * Portable to 32-bit MCUs: the only integer type is int (indices and counts stay below 2^15),
+ * no 64-bit integers.
+ * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
+ * in software; real: float in the spec gives single-precision code.
+ * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
+ * paper4_sync.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
  */
 #include "paper4_sync.h"
 
@@ -11,10 +17,16 @@
 #error "paper4_sync.h and paper4_sync.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (176 arithmetic
+/* The control law, straight-line code generated from the CasADi design (183 arithmetic
  * operations, 8 other operations). Reads the state x, the started flags, the enabled
- * flags and the measurements; writes the saturated torque tau and the next state xn.
+ * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
+ * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
+ * and infinity to finite values, so the wrapper tests chk for finiteness too.
  * e_z = T (q - ref) (G = T); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
+ * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
+ * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
+ * and only the small error is carried on, whatever the absolute position. Keep that order
+ * (C q - C ref would lose the error in the rounding of two large products).
  */
 static void paper4_sync__law(const paper4_sync_real x[PAPER4_SYNC_N_STATES],
                              const paper4_sync_real started[PAPER4_SYNC_N_STATES],
@@ -24,7 +36,8 @@ static void paper4_sync__law(const paper4_sync_real x[PAPER4_SYNC_N_STATES],
                              const paper4_sync_real ref[PAPER4_SYNC_N_AXES],
                              const paper4_sync_real dref[PAPER4_SYNC_N_AXES],
                              paper4_sync_real tau[PAPER4_SYNC_N_AXES],
-                             paper4_sync_real xn[PAPER4_SYNC_N_STATES])
+                             paper4_sync_real xn[PAPER4_SYNC_N_STATES],
+                             paper4_sync_real chk[1])
 {
     const paper4_sync_real v0 = q[0] - ref[0];
     const paper4_sync_real v1 = q[1] - ref[1];
@@ -222,17 +235,27 @@ static void paper4_sync__law(const paper4_sync_real x[PAPER4_SYNC_N_STATES],
     const paper4_sync_real v182 = 0.0687709442396812 * v181;
     const paper4_sync_real v183 = v171 + v182;
     xn[7] = v183;
+    const paper4_sync_real v184 = v71 + v83;
+    const paper4_sync_real v185 = v184 + v95;
+    const paper4_sync_real v186 = v185 + v107;
+    const paper4_sync_real v187 = v15 + v29;
+    const paper4_sync_real v188 = v187 + v44;
+    const paper4_sync_real v189 = v188 + v59;
+    const paper4_sync_real v190 = v186 + v189;
+    chk[0] = v190;
 }
 
-static int paper4_sync__all_finite(const paper4_sync_real *v, int count)
+/* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */
+static int paper4_sync__count_not_finite(const paper4_sync_real *v, int count)
 {
     int i;
+    int bad = 0;
     for (i = 0; i < count; i++) {
-        if (!isfinite(v[i])) {
-            return 0;
+        if (isfinite(v[i]) == 0) {
+            bad++;
         }
     }
-    return 1;
+    return bad;
 }
 
 void paper4_sync_init(paper4_sync_state *s)
@@ -257,32 +280,35 @@ int paper4_sync_step(paper4_sync_state *s,
     paper4_sync_real t[PAPER4_SYNC_N_AXES];
     paper4_sync_real xn[PAPER4_SYNC_N_STATES];
     int i;
-    int ok = paper4_sync__all_finite(q, PAPER4_SYNC_N_AXES) && paper4_sync__all_finite(dq, PAPER4_SYNC_N_AXES) &&
-             paper4_sync__all_finite(ref, PAPER4_SYNC_N_AXES) && paper4_sync__all_finite(dref, PAPER4_SYNC_N_AXES);
-    if (ok) {
-        paper4_sync__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn);
-        ok = paper4_sync__all_finite(t, PAPER4_SYNC_N_AXES) && paper4_sync__all_finite(xn, PAPER4_SYNC_N_STATES);
+    int status = PAPER4_SYNC_OK;
+    int bad = paper4_sync__count_not_finite(q, PAPER4_SYNC_N_AXES) + paper4_sync__count_not_finite(dq, PAPER4_SYNC_N_AXES) +
+              paper4_sync__count_not_finite(ref, PAPER4_SYNC_N_AXES) + paper4_sync__count_not_finite(dref, PAPER4_SYNC_N_AXES);
+    if (bad == 0) {
+        paper4_sync_real chk[1];
+        paper4_sync__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+        bad = paper4_sync__count_not_finite(t, PAPER4_SYNC_N_AXES) + paper4_sync__count_not_finite(xn, PAPER4_SYNC_N_STATES) +
+              paper4_sync__count_not_finite(chk, 1);
     }
-    if (!ok) {
+    if (bad != 0) {
         for (i = 0; i < PAPER4_SYNC_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        return PAPER4_SYNC_NOT_FINITE;
+        status = PAPER4_SYNC_NOT_FINITE;
+    } else {
+        for (i = 0; i < PAPER4_SYNC_N_STATES; i++) {
+            s->x[i] = xn[i];
+            s->started[i] = 1.0;
+        }
+        for (i = 0; i < PAPER4_SYNC_N_AXES; i++) {
+            tau[i] = t[i];
+        }
     }
-    for (i = 0; i < PAPER4_SYNC_N_STATES; i++) {
-        s->x[i] = xn[i];
-        s->started[i] = 1.0;
-    }
-    for (i = 0; i < PAPER4_SYNC_N_AXES; i++) {
-        tau[i] = t[i];
-    }
-    return PAPER4_SYNC_OK;
+    return status;
 }
 
 void paper4_sync_set_tracking_enabled(paper4_sync_state *s, int axis, int enabled)
 {
-    if (axis < 0 || axis >= PAPER4_SYNC_N_AXES) {
-        return;
+    if ((axis >= 0) && (axis < PAPER4_SYNC_N_AXES)) {
+        s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
     }
-    s->enabled[axis] = (enabled != 0) ? 1.0 : 0.0;
 }

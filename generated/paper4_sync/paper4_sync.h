@@ -17,8 +17,14 @@
 
 #define PAPER4_SYNC_N_AXES 4
 #define PAPER4_SYNC_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_sync.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_SYNC_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_SYNC_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_SYNC_SPEC_SHA256 "2578eaad7f77296d3bd4e860dfa7e24e7eb5584da57e281c16f96c37262ffc4e"
 /* paper4_sync.c refuses to compile against a header of another generation. */
 #define PAPER4_SYNC_GENERATION 0xc1badd0cUL

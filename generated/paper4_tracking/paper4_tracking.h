@@ -17,8 +17,14 @@
 
 #define PAPER4_TRACKING_N_AXES 4
 #define PAPER4_TRACKING_N_STATES 8
+/* MISRA C:2012 Rule 2.5 (advisory, unused macro): deviation for the next three macros, which are
+ * part of the API for the integrating project (timer set-up, identification in logs) and so are
+ * not read by paper4_tracking.c itself. */
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: the period at which to call the step */
 #define PAPER4_TRACKING_SAMPLE_TIME 2.85e-05
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the generator */
 #define PAPER4_TRACKING_SYNCGEN_VERSION "0.1.0"
+/* cppcheck-suppress misra-c2012-2.5 ; API for the caller: identification of the spec */
 #define PAPER4_TRACKING_SPEC_SHA256 "1cbc4c592510a8d267b12c353149ea13b056c722ca680088fa3959e1b47ac124"
 /* paper4_tracking.c refuses to compile against a header of another generation. */
 #define PAPER4_TRACKING_GENERATION 0xb9683fccUL
