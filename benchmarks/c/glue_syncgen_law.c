@@ -1,0 +1,43 @@
+/* (a') syncgen's straight-line kernel alone (sg__law, static in sg.c), with the same state copy
+ * as the CasADi and dense wrappers and without sg_step's finite checks: isolates what the emitter
+ * produces from what the API wrapper adds. sg.c is included with its public names renamed so that
+ * it links next to the real sg.c. */
+#define sg_init bench_sglaw_unused_init
+#define sg_step bench_sglaw_unused_step
+#define sg_set_tracking_enabled bench_sglaw_unused_set_tracking_enabled
+#include "sg.c"
+#include "bench_common.h"
+
+static sg_state st;
+
+void bench_sglaw_set(const breal *x, const breal *started, const breal *en)
+{
+    int i;
+    for (i = 0; i < BNX; i++) {
+        st.x[i] = x[i];
+        st.started[i] = started[i];
+    }
+    for (i = 0; i < BN; i++) {
+        st.enabled[i] = en[i];
+    }
+}
+
+void bench_sglaw_get(breal *x)
+{
+    int i;
+    for (i = 0; i < BNX; i++) {
+        x[i] = st.x[i];
+    }
+}
+
+int bench_sglaw_step(const breal *q, const breal *dq, const breal *ref, const breal *dref, breal *tau)
+{
+    breal xn[BNX];
+    int i;
+    sg__law(st.x, st.started, st.enabled, q, dq, ref, dref, tau, xn);
+    for (i = 0; i < BNX; i++) {
+        st.x[i] = xn[i];
+        st.started[i] = (breal)1;
+    }
+    return 0;
+}
