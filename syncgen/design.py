@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import cemit
+from . import cemit, structure
 from .errors import SpecError
 from .spec import Law, Loop, Mode, Spec
 
@@ -225,14 +225,14 @@ def design(spec: Spec, emit_c: bool = True) -> Design:
         return ca.vertcat(*[tau[k] if limits[k] is None else ca.fmin(ca.fmax(tau[k], -limits[k]), limits[k])
                             for k in range(n)])
 
-    main = _LoopSX(spec.control, ca.DM(G) @ e, ca.DM(G) @ de, part(x, main_name), part(started, main_name), ts)
+    main = _LoopSX(spec.control, structure.apply(G, e), structure.apply(G, de), part(x, main_name), part(started, main_name), ts)
     gains[main_name] = list(main.g)
     if mode is Mode.COUPLED_CONTROL:
         lam = spec.coupling.lam
         Tinv = np.linalg.inv(T)
-        sync = _LoopSX(spec.sync, ca.DM(T) @ e, ca.DM(T) @ de, part(x, "sync"), part(started, "sync"), ts)
+        sync = _LoopSX(spec.sync, structure.apply(T, e), structure.apply(T, de), part(x, "sync"), part(started, "sync"), ts)
         gains["sync"] = list(sync.g)
-        sync_acc = lam * ca.DM(Tinv) @ sync.f                  # lambda T^-1 f_s, an acceleration
+        sync_acc = structure.apply(lam * Tinv, sync.f)                 # lambda T^-1 f_s, an acceleration
         tau = saturate(A * (en * main.f) + A * sync_acc + tauhat)
         f_main_applied = (tau - tauhat) / A - sync_acc          # saturation is charged to the tracking loop
         if spec.coupling.formulation == "paper":
@@ -246,8 +246,8 @@ def design(spec: Spec, emit_c: bool = True) -> Design:
             xn = [main.next_state((tau - tauhat) / A), sync.next_state(sync.f)]
     else:
         M = np.diag(a) @ G_inv                                  # tau_con = A_n G^-1 f_z
-        tau = saturate(en * (ca.DM(M) @ main.f) + tauhat)
-        f_applied = ca.DM(G @ np.diag(1.0 / a)) @ (tau - tauhat)
+        tau = saturate(en * structure.apply(M, main.f) + tauhat)
+        f_applied = structure.apply(G @ np.diag(1.0 / a), tau - tauhat)
         xn = [main.next_state(f_applied)]
     if spec.dob_gain:
         gd = ca.DM(gains["dob"])
