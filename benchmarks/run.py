@@ -10,6 +10,8 @@ What it measures (benchmarks/README.md has the details):
        (a)  syncgen's generated `<name>_step` (codegen.render(design(spec)), public API with its finite checks),
        (a') syncgen's straight-line kernel alone (the static `<name>__law` plus the state copy),
        (b)  CasADi's CodeGenerator output of the same function d.step, called through `step(arg, res, iw, w, mem)`,
+       (b0) CasADi's CodeGenerator output of the law designed with dense matrix products
+            (syncgen.structure.dense(): the step CasADi gives without syncgen's structure),
        (c)  a hand-written dense C step of the same law (benchmarks/c/dense_step.c),
      all compiled the same way (same compiler, -std=c99 -O2 -ffp-contract=off) into one harness,
      after checking that they give the same torques and next states as d.step evaluated by CasADi;
@@ -45,7 +47,7 @@ CSRC = HERE / "c"
 sys.path.insert(0, str(HERE))
 
 import syncgen  # noqa: E402
-from syncgen import codegen  # noqa: E402
+from syncgen import codegen, structure  # noqa: E402
 from syncgen.cemit import real_literal  # noqa: E402
 from syncgen.simulate import compile_sim  # noqa: E402
 from syncgen.toolchain import find_cc  # noqa: E402
@@ -53,8 +55,9 @@ from syncgen.toolchain import find_cc  # noqa: E402
 import numpy_loop  # noqa: E402
 
 FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
-IMPLS = ("sg", "sglaw", "cas", "dense")
-LABELS = {"sg": "syncgen step", "sglaw": "syncgen kernel", "cas": "CasADi codegen", "dense": "dense C"}
+IMPLS = ("sg", "sglaw", "cas", "casd", "dense")
+LABELS = {"sg": "syncgen step", "sglaw": "syncgen kernel", "cas": "CasADi codegen", "casd": "CasADi codegen, dense law",
+          "dense": "dense C"}
 TOLERANCE = {"double": 1e-9, "float": 1e-4}   # relative to the largest |value| of the step
 TORQUE_LIMIT = 2.0
 TARGETS = {"n4": 1.0, "n64": 0.5, "sim": 1000.0}
@@ -160,9 +163,17 @@ def prepare(cfg: Config) -> list[tuple[Path, Path]]:
     gen = ca.CodeGenerator("cas_step", {"with_header": True, "casadi_real": cfg.real})
     gen.add(d.step)
     gen.generate(str(cfg.dir) + os.sep)
+    with structure.dense():                  # the same law with every matrix product dense
+        dd = syncgen.design(syncgen.loads_spec(spec_text(cfg.n, cfg.mode, cfg.real)), emit_c=False)
+    sx_in = dd.step.sx_in()
+    dstep = ca.Function("dstep", sx_in, dd.step.call(sx_in), dd.step.name_in(), dd.step.name_out())
+    gen = ca.CodeGenerator("casd_step", {"with_header": True, "casadi_real": cfg.real})
+    gen.add(dstep)
+    gen.generate(str(cfg.dir) + os.sep)
     (cfg.dir / "dense_params.h").write_text(dense_params(d))
     sources = [cfg.dir / "sg.c", CSRC / "glue_syncgen.c", CSRC / "glue_syncgen_law.c", cfg.dir / "cas_step.c",
-               CSRC / "glue_casadi.c", CSRC / "dense_step.c", CSRC / "harness.c"]
+               CSRC / "glue_casadi.c", cfg.dir / "casd_step.c", CSRC / "glue_casadi_dense.c", CSRC / "dense_step.c",
+               CSRC / "harness.c"]
     return [(src, cfg.dir / (src.stem + ".o")) for src in sources]
 
 
@@ -247,7 +258,7 @@ def check(cfg: Config) -> None:
     def rel(u, v):
         return float(np.max(np.abs(u - v)) / max(np.max(np.abs(v)), 1e-300))
 
-    worst = {k: 0.0 for k in (*IMPLS, "sg~cas", "sg~dense")}
+    worst = {k: 0.0 for k in (*IMPLS, "sg~cas", "sg~casd", "sg~dense")}
     saturated = total = 0
     for c, (x, started, en, steps) in enumerate(cases):
         xr, sr = x.copy(), started.copy()
@@ -260,7 +271,7 @@ def check(cfg: Config) -> None:
                 if status != 0:
                     raise RuntimeError(f"{impl} returned status {status} in check case {c} step {s}")
                 worst[impl] = max(worst[impl], rel(tau, tau_r), rel(xn, xn_r))
-            for other in ("cas", "dense"):
+            for other in ("cas", "casd", "dense"):
                 worst[f"sg~{other}"] = max(worst[f"sg~{other}"], rel(got[("sg", c, s)][1], got[(other, c, s)][1]))
             xr, sr = xn_r, np.ones(nx)
     cfg.check = {"max_rel_error": worst, "tolerance": TOLERANCE[real], "saturated_fraction": saturated / total,
@@ -368,9 +379,11 @@ def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]
     out.append("Times in ns per step (median over the repetitions); time ratios are the median of the ratios "
                "measured within each repetition (back to back); instructions per step (Ir) from callgrind. "
                "a = syncgen `sg_step` (public API, with its finite checks), a' = syncgen kernel only "
-               "(`sg__law` + state copy), b = CasADi CodeGenerator `step` (+ state copy), c = hand-written dense C.\n")
-    head = ("| mode | real | n | a ns | a' ns | b ns | c ns | a/b | a'/b | a/c | a Ir | a' Ir | b Ir | c Ir | "
-            "a/b Ir | a'/b Ir | check (max rel err) |")
+               "(`sg__law` + state copy), b = CasADi CodeGenerator `step` of the same design (+ state copy), "
+               "b0 = CasADi CodeGenerator of the law designed with dense matrix products (`syncgen.structure.dense()`, "
+               "+ state copy), c = hand-written dense C.\n")
+    head = ("| mode | real | n | a ns | a' ns | b ns | b0 ns | c ns | a/b | a'/b | a/b0 | a/c | a Ir | a' Ir | b Ir | "
+            "b0 Ir | c Ir | a/b Ir | a'/b Ir | a/b0 Ir | check (max rel err) |")
     out.append(head)
     out.append("|" + "|".join(["---"] * (head.count("|") - 1)) + "|")
     ratios = {}
@@ -393,12 +406,15 @@ def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]
         fmt_ns = lambda v: "n/a" if v is None else f"{v:.1f}"          # noqa: E731
         fmt_ir = lambda v: "n/a" if v is None else f"{v:.0f}"          # noqa: E731
         out.append(f"| {cfg.mode} | {cfg.real} | {cfg.n} | {fmt_ns(ns['sg'])} | {fmt_ns(ns['sglaw'])} | "
-                   f"{fmt_ns(ns['cas'])} | {fmt_ns(ns['dense'])} | {_fmt_ratio(t('sg', 'cas'))} | "
-                   f"{_fmt_ratio(t('sglaw', 'cas'))} | {_fmt_ratio(t('sg', 'dense'))} | {fmt_ir(ir['sg'])} | {fmt_ir(ir['sglaw'])} | "
-                   f"{fmt_ir(ir['cas'])} | {fmt_ir(ir['dense'])} | {_fmt_ratio(r(ir['sg'], ir['cas']))} | "
-                   f"{_fmt_ratio(r(ir['sglaw'], ir['cas']))} | {check_txt} |")
+                   f"{fmt_ns(ns['cas'])} | {fmt_ns(ns['casd'])} | {fmt_ns(ns['dense'])} | {_fmt_ratio(t('sg', 'cas'))} | "
+                   f"{_fmt_ratio(t('sglaw', 'cas'))} | {_fmt_ratio(t('sg', 'casd'))} | {_fmt_ratio(t('sg', 'dense'))} | "
+                   f"{fmt_ir(ir['sg'])} | {fmt_ir(ir['sglaw'])} | {fmt_ir(ir['cas'])} | {fmt_ir(ir['casd'])} | "
+                   f"{fmt_ir(ir['dense'])} | {_fmt_ratio(r(ir['sg'], ir['cas']))} | "
+                   f"{_fmt_ratio(r(ir['sglaw'], ir['cas']))} | {_fmt_ratio(r(ir['sg'], ir['casd']))} | {check_txt} |")
         ratios[cfg.key] = {"time": t("sg", "cas"), "time_kernel": t("sglaw", "cas"),
                            "ir": r(ir["sg"], ir["cas"]), "ir_kernel": r(ir["sglaw"], ir["cas"]),
+                           "time_vs_casd": t("sg", "casd"), "time_kernel_vs_casd": t("sglaw", "casd"),
+                           "ir_vs_casd": r(ir["sg"], ir["casd"]), "ir_kernel_vs_casd": r(ir["sglaw"], ir["casd"]),
                            "time_vs_dense": t("sg", "dense"), "ir_vs_dense": r(ir["sg"], ir["dense"])}
     out.append("")
     checked = [c for c in cfgs if c.check]
@@ -446,23 +462,27 @@ def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]
     out.append("### Targets (issue 7)\n")
     verdicts = {}
 
-    def target_rows(n, limit, label):
+    def target_rows(n, limit, label, suffix, against):
         rows = [(k, v) for k, v in ratios.items() if k.split("_")[-2] == str(n)]
         if not rows:
-            out.append(f"- {label}: not measured in this run")
+            out.append(f"- {label} {against}: not measured in this run")
             return
         for k, v in rows:
-            ok = v["time"] is not None and v["time"] <= limit
-            verdicts[f"{label}:{k}"] = ok
-            close = v["time"] is not None and abs(v["time"] - limit) <= 0.02 * limit
+            tm = v["time" + suffix]
+            ok = tm is not None and tm <= limit
+            verdicts[f"{label} {against}:{k}"] = ok
+            close = tm is not None and abs(tm - limit) <= 0.02 * limit
             f3 = lambda x: "n/a" if x is None else f"{x:.3f}x"          # noqa: E731
-            out.append(f"- {label}, {k.replace('_', ' ')}: time {f3(v['time'])} "
-                       f"(kernel only {f3(v['time_kernel'])}), instructions {f3(v['ir'])} "
-                       f"(kernel only {f3(v['ir_kernel'])}) -> {'reached' if ok else 'NOT reached'}"
+            out.append(f"- {label} {against}, {k.replace('_', ' ')}: time {f3(tm)} "
+                       f"(kernel only {f3(v['time_kernel' + suffix])}), instructions {f3(v['ir' + suffix])} "
+                       f"(kernel only {f3(v['ir_kernel' + suffix])}) -> {'reached' if ok else 'NOT reached'}"
                        + (" (within 2% of the target: inside the measurement noise)" if close else ""))
 
-    target_rows(4, TARGETS["n4"], f"generated / CasADi at n=4 (target <= {TARGETS['n4']:g}x)")
-    target_rows(64, TARGETS["n64"], f"generated / CasADi at n=64 Hadamard (target <= {TARGETS['n64']:g}x)")
+    for suffix, against in (("", "(b: CasADi CodeGenerator of the same design d.step)"),
+                            ("_vs_casd", "(b0: CasADi CodeGenerator of the law with dense matrix products)")):
+        target_rows(4, TARGETS["n4"], f"generated / CasADi at n=4 (target <= {TARGETS['n4']:g}x)", suffix, against)
+        target_rows(64, TARGETS["n64"], f"generated / CasADi at n=64 Hadamard (target <= {TARGETS['n64']:g}x)",
+                    suffix, against)
     if sim:
         ok = sim["ratio"] >= TARGETS["sim"]
         verdicts["sim"] = ok
@@ -529,7 +549,7 @@ def main(argv=None) -> int:
         cfgs = [Config(mode, n, real, tmp / f"{mode}_{n}_{real}") for mode in args.modes for real in reals
                 for n in ns_list]
         log = lambda msg: print(f"[{time.perf_counter() - t_start:6.1f} s] {msg}", file=sys.stderr, flush=True)  # noqa: E731
-        log(f"designing and compiling {len(cfgs)} configurations x 4 implementations with {cc} ({args.jobs} jobs)")
+        log(f"designing and compiling {len(cfgs)} configurations x {len(IMPLS)} implementations with {cc} ({args.jobs} jobs)")
         build_all(cc, cfgs, args.jobs, args.clock)
         log("checking that the implementations agree with d.step")
         for cfg in cfgs:

@@ -4,6 +4,13 @@ CasADi's CodeGenerator emits `casadi_int` (long long), double-only math helpers 
 array API; a controller step wants none of that. This emitter walks the SX algorithm
 (`Function.instruction_*`) and writes one `const` local per operation, inputs and constants
 inlined, with `f`-suffixed literals and the `f` math functions when the real type is float.
+A division or library call whose operator and operands repeat an earlier one (CasADi's SX graph
+keeps such duplicates) reuses that local instead: the same value, every emitted operation being a
+pure function of its operands (a * b and b * a are the same IEEE value, so the operands of
+commutative operators match in either order). Cheap duplicates (+ - *) are recomputed: in a
+straight-line kernel of thousands of statements the reused value would be spilled to the stack and
+reloaded, which measured slower than the one instruction it saves.
+fmin/fmax against a non-zero constant become a comparison, with exactly the library's result.
 """
 
 from __future__ import annotations
@@ -33,7 +40,7 @@ def real_literal(value: float, real: str) -> str:
 
 _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",
            ca.OP_LT: "{0} < {1}", ca.OP_LE: "{0} <= {1}", ca.OP_EQ: "{0} == {1}", ca.OP_NE: "{0} != {1}",
-           ca.OP_AND: "{0} && {1}", ca.OP_OR: "{0} || {1}"}
+           ca.OP_AND: "({0} != {z}) && ({1} != {z})", ca.OP_OR: "({0} != {z}) || ({1} != {z})"}
 _BOOLEAN = {ca.OP_LT, ca.OP_LE, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR, ca.OP_NOT}
 _FUNC1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_SIN: "sin", ca.OP_COS: "cos",
           ca.OP_TAN: "tan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos", ca.OP_ATAN: "atan", ca.OP_FLOOR: "floor",
@@ -42,6 +49,8 @@ _FUNC1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_SIN: "si
 _FUNC2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax",
           ca.OP_ATAN2: "atan2", ca.OP_COPYSIGN: "copysign", ca.OP_HYPOT: "hypot"}
 _ARITH = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV}
+_COMMUTATIVE = {ca.OP_ADD, ca.OP_MUL, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR}   # exactly, in IEEE arithmetic
+_REUSED = ({ca.OP_DIV, ca.OP_INV} | set(_FUNC1) | set(_FUNC2)) - {ca.OP_FABS, ca.OP_FMIN, ca.OP_FMAX, ca.OP_COPYSIGN}
 
 
 @dataclass(frozen=True)
@@ -58,6 +67,8 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
     suffix = "f" if real == "float" else ""
     zero, one, two = (real_literal(v, real) for v in (0.0, 1.0, 2.0))
     regs: dict[int, str] = {}
+    seen: dict[tuple, str] = {}          # (operator, operands) -> the local that holds it
+    const: dict[str, float] = {}         # literal text -> its value
     lines: list[str] = []
     ops = calls = 0
     count = 0
@@ -71,6 +82,8 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
             continue
         if op == ca.OP_CONST:
             regs[out[0]] = real_literal(fun.instruction_constant(k), real)
+            value = fun.instruction_constant(k)
+            const[regs[out[0]]] = float(np.float32(value)) if real == "float" else float(value)   # as written
             continue
         if op == ca.OP_ASSIGN:
             regs[out[0]] = arg[0]
@@ -79,8 +92,12 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
             o, nz = out
             lines.append(f"{outputs[o]}[{nz}] = {regs[fun.instruction_input(k)[0]]};")
             continue
+        key = (op, *(sorted(arg[:2]) if op in _COMMUTATIVE else arg)) if op in _REUSED else None
+        if key in seen:
+            regs[out[0]] = seen[key]
+            continue
         if op in _BINARY:
-            expr = _BINARY[op].format(*arg)
+            expr = _BINARY[op].format(*arg, z=zero)
         elif op == ca.OP_NEG:
             expr = f"-{arg[0]}"
         elif op == ca.OP_SQ:
@@ -97,6 +114,12 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
             expr = f"({arg[0]} != {zero}) ? {arg[1]} : {zero}"
         elif op in _FUNC1:
             expr = f"{_FUNC1[op]}{suffix}({arg[0]})"
+        elif op in (ca.OP_FMIN, ca.OP_FMAX) and (const.get(arg[1], 0.0) != 0.0 or const.get(arg[0], 0.0) != 0.0):
+            # against a non-zero constant c, fmax(x, c) is exactly (x > c) ? x : c (a NaN x gives c, as
+            # fmax does; no signed-zero tie is possible): no library call, which would also force every
+            # live value out of the registers
+            x, c = (arg[0], arg[1]) if const.get(arg[1], 0.0) != 0.0 else (arg[1], arg[0])
+            expr = f"({x} {'>' if op == ca.OP_FMAX else '<'} {c}) ? {x} : {c}"
         elif op in _FUNC2:
             expr = f"{_FUNC2[op]}{suffix}({arg[0]}, {arg[1]})"
         else:
@@ -111,5 +134,7 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         count += 1
         lines.append(f"const {ctype} {name} = {expr};")
         regs[out[0]] = name
+        if key is not None:
+            seen[key] = name
     body = "\n".join("    " + line for line in lines)
     return Kernel(body=body, operations=ops, calls=calls)

@@ -1,7 +1,8 @@
 """Discrete-time stability certificate of a design, built from its CasADi step function.
 
 The closed loop is the generated step (every state started, every loop enabled, no saturation
-active) around the sampled plant `a_k s_k q_k'' = tau_k` under a held torque, integrated exactly:
+active) at rest at the operating point (q = 0; task modes: the simulation's initial position, or
+the domain's centre) around the sampled plant `a_k s_k q_k'' = tau_k` under a held torque, integrated exactly:
 
     q[k+1] = q + Ts w + Ts^2 / (2 a s) tau,    w[k+1] = w + Ts / (a s) tau
 
@@ -60,13 +61,15 @@ def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
     scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
     a = np.array([ax.inertia for ax in d.spec.axes]) * scale
     q, w, x = ca.SX.sym("q", n), ca.SX.sym("w", n), ca.SX.sym("x", nx)
-    zero = ca.DM.zeros(n)
-    tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, zero, zero)
+    # the equilibrium: at rest at the operating point, on the reference (task modes: h_ref = h(q0))
+    q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
+    ref0 = np.array(d.h(q0)).ravel()
+    tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ca.DM(ref0), ca.DM.zeros(n))
     acc = tau / ca.DM(a)
     nxt = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, xn)
     state = ca.vertcat(q, w, x)
     jac = ca.Function("closed_loop", [state], [ca.jacobian(nxt, state)])
-    return np.array(jac(np.zeros(2 * n + nx)))
+    return np.array(jac(np.concatenate([q0, np.zeros(n + nx)])))
 
 
 def certify(d: Design, inertia_scale=None) -> Certificate:
@@ -100,7 +103,7 @@ def certify(d: Design, inertia_scale=None) -> Certificate:
 
 def _stable_with(spec: Spec, **changes) -> bool:
     try:
-        return certify(design(dataclasses.replace(spec, **changes), emit_c=False)).stable
+        return certify(design(dataclasses.replace(spec, **changes), emit_c=False, check_domain=False)).stable
     except Exception:      # a change that makes the design invalid counts as unstable
         return False
 

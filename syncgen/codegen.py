@@ -53,7 +53,14 @@ def _law_text(d: Design) -> str:
              Mode.SYNC: "e_z = T (q - ref) (G = T)",
              Mode.COUPLED_ERROR: "e_z = Omega (q - ref), Omega = I + alpha S T (G = Omega)",
              Mode.COUPLED_CONTROL: "tracking loop on e = q - ref and sync loop on e_s = T e, "
-                                   "tau = A_n f_q + lambda A_n T^-1 f_s + tauhat"}[mode]
+                                   "tau = A_n f_q + lambda A_n T^-1 f_s + tauhat",
+             Mode.TASK: "e_z = h(q) - ref (G = J(q))",
+             Mode.TASK_SYNC: "e_z = T (h(q) - ref) (G = T J(q))",
+             Mode.TASK_COUPLED_ERROR: "e_z = Omega (h(q) - ref), Omega = I + alpha S T (G = Omega J(q))"}[mode]
+    if d.is_task:
+        h = (f"h = {list(map(list, spec.task.matrix))} q" if spec.task.matrix else
+             "h = [" + "; ".join(spec.task.h) + "] with " + ", ".join(f"{k} = {v:g}" for k, v in spec.task.constants))
+        error += f"; {h}; tau_con = A_n G(q)^-1 (f_z - G dJ/dt dq)"
     law = spec.control.law
     psi = {Law.LINEAR: "K sigma", Law.SLIDING: "U sat(sigma / phi)" if law.boundary_layer else "U sign(sigma)",
            Law.FINITE_TIME: "K |sigma|^rho sign(sigma)" + (", linear inside phi" if law.boundary_layer else "")}
@@ -108,7 +115,18 @@ def _context(d: Design) -> dict:
     events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
                "enabled": 1 if ev.tracking == "restored" else 0} for ev in sim.events]
     velocity_filter = -math.expm1(-sim.sensors.bandwidth * ts) if sim.sensors.velocity == "filtered_difference" else 0
+    task = d.task_check
+    domain = [f"{ax.name} in [{lo:.17g}, {hi:.17g}] rad" for ax, (lo, hi) in zip(spec.axes, spec.task.domain)
+              if not (math.isinf(lo) and math.isinf(hi))] if task else []
     return {
+        "task": task is not None, "domain": domain or ["(no bounds declared)"],
+        "regularity_min": real_literal(task.regularity_min, spec.real) if task else "",
+        "ref_doc": "h_ref, the task reference" if task else "q_ref",
+        "status2_doc": (f", or {name.upper()}_OUTSIDE_DOMAIN (q outside the domain or J(q) near-singular: zero "
+                        "torque, state untouched)") if task else "",
+        "initial_position": _join(spec.simulation.initial_position or [0.0] * n),
+        "ref_offset": _join(sim.reference.offset or [0.0] * n),
+        "ref_phase": _join(sim.reference.phase or [0.0] * n),
         "name": name, "upper": name.upper(), "version": __version__, "n": n, "n_states": d.n_states,
         "spec_file": Path(spec.source).name, "sha256": spec.sha256, "generation": generation,
         "real": spec.real, "mode_text": f"mode {spec.coupling.mode.value}"
@@ -118,7 +136,8 @@ def _context(d: Design) -> dict:
         "step_indent": " " * len(f"int {name}_step("), "law_indent": " " * len(f"static void {name}__law("),
         "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
         "law_text": _law_text(d), "real_doc": _real_doc(spec.real),
-        "precision_doc": _precision_doc(spec.real, sim.sensors.encoder_counts_per_rad),
+        "precision_doc": (_precision_doc(spec.real, sim.sensors.encoder_counts_per_rad) if not d.is_task else
+                          "the task error e = h(q) - ref is formed from h(q), computed from q in the real type."),
         "enable_scope": " (in coupled control: only its tracking loop's part)" if coupled_control else "",
         "reenable_doc": reenable_doc, "reenable_offset": reenable.offset if reenable else None,
         # validation simulation

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from . import cemit, structure
+from . import cemit, structure, taskspace
 from .errors import SpecError
-from .spec import Law, Loop, Mode, Spec
+from .spec import TASK_MODES, Law, Loop, Mode, Spec
 
 COND_WARN = 1.0e3                                   # verify fails above this (exit 1)
 COND_HARD = {"double": 1.0e10, "float": 1.0e5}      # the spec is rejected above this (exit 2)
@@ -71,6 +71,13 @@ class Design:
     kernel: cemit.Kernel | None = field(repr=False)   # the step as C statements (reads x..dref, writes tau, xn)
     gains: dict = field(repr=False, default_factory=dict)   # discrete observer gains, for reports
     casadi_version: str = ca.__version__
+    h: ca.Function | None = field(repr=False, default=None)  # q -> h(q) (task modes; else the identity)
+    task_check: taskspace.TaskCheck | None = None              # J's regularity over the domain
+    operating_point: tuple[float, ...] = ()                    # q where the certificate linearizes
+
+    @property
+    def is_task(self) -> bool:
+        return self.task_check is not None
 
 
 def injection_gain(l: float, ts: float) -> float:
@@ -144,9 +151,13 @@ class _LoopSX:
         return self.xi + self.ts * g * (f_applied - self.xi + g * self.sigma)
 
 
-def design(spec: Spec, emit_c: bool = True) -> Design:
+def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design:
     """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
     n, ts, mode = spec.n, spec.sample_time, spec.coupling.mode
+    task = mode in TASK_MODES
+    # the task modes are the configuration modes on e_h = h(q) - h_ref, with G(q) = G J(q)
+    mode = {Mode.TASK: Mode.TRACKING, Mode.TASK_SYNC: Mode.SYNC, Mode.TASK_COUPLED_ERROR: Mode.COUPLED_ERROR}.get(
+        mode, mode)
     a = np.array([ax.inertia for ax in spec.axes])
     regs: list[Regularity] = []
     T = S = Omega = None
@@ -203,8 +214,24 @@ def design(spec: Spec, emit_c: bool = True) -> Design:
         b = bmap[name]
         return v[b.offset:b.offset + b.size]
 
-    e = q - ref
-    de = dq - dref
+    task_check = None
+    op_point = tuple([0.0] * n)
+    if task:
+        h = taskspace.build(spec, q)
+        J = ca.jacobian(h, q)
+        task_check = taskspace.check_domain(spec, q, J, COND_HARD[spec.real], grid=check_domain)
+        op_point = tuple(float(v) for v in taskspace.operating_point(spec))
+        Jdq = ca.jacobian(J @ dq, q) @ dq                     # dJ/dt dq, by AD
+        e, de = h - ref, J @ dq - dref
+        GJ = ca.DM(G) @ J                                      # G(q) = G J(q)
+        GJdq = ca.DM(G) @ Jdq
+        gate = ca.vertcat(sum(ca.if_else(ca.logic_or(q[k] < lo, q[k] > hi), 1, 0)
+                              for k, lo, hi in taskspace.finite_domain(spec)) if taskspace.finite_domain(spec)
+                          else ca.DM(0), taskspace.regularity_ratio(J) if not task_check.linear else ca.DM(1))
+    else:
+        h = q
+        e = q - ref                       # formed first: in float it is exact near the reference
+        de = dq - dref
     A = ca.DM(a)
     gains: dict = {}
     if spec.dob_gain:
@@ -244,6 +271,11 @@ def design(spec: Spec, emit_c: bool = True) -> Design:
             # is the true equivalent control of e (unique); the sync observer, fed f_s, keeps the
             # integral action. One equilibrium, f_eq compensated once, redundancy kept.
             xn = [main.next_state((tau - tauhat) / A), sync.next_state(sync.f)]
+    elif task:
+        # e_z'' = G J A^-1 tau_con + G dJ/dt dq - ...: f_z = G J A^-1 tau_con + G dJ/dt dq
+        tau = saturate(en * (A * ca.solve(GJ, main.f - GJdq)) + tauhat)
+        f_applied = GJ @ ((tau - tauhat) / A) + GJdq
+        xn = [main.next_state(f_applied)]
     else:
         M = np.diag(a) @ G_inv                                  # tau_con = A_n G^-1 f_z
         tau = saturate(en * structure.apply(M, main.f) + tauhat)
@@ -256,10 +288,14 @@ def design(spec: Spec, emit_c: bool = True) -> Design:
     check = unsaturated[0] + sum(ca.sum1(loop.sigma) for loop in loops)
     args, names = [x, started, en, q, dq, ref, dref], ["x", "started", "en", "q", "dq", "ref", "dref"]
     step = ca.Function("step", args, [tau, ca.vertcat(*xn)], names, ["tau", "x_next"])
-    law = ca.Function("law", args, [tau, ca.vertcat(*xn), check], names, ["tau", "x_next", "check"])
-    kernel = cemit.emit(law, names, ["tau", "xn", "chk"], spec.real,
-                        ctype=f"{spec.name}_real") if emit_c else None
+    outs, out_names = [tau, ca.vertcat(*xn), check], ["tau", "xn", "chk"]
+    if task:
+        outs.append(gate)
+        out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
+    law = ca.Function("law", args, outs, names, out_names)
+    kernel = cemit.emit(law, names, out_names, spec.real, ctype=f"{spec.name}_real") if emit_c else None
     return Design(spec=spec, T=T, S=S, Omega=Omega, G=G, G_inv=G_inv, regularity=tuple(regs),
                   omega_singular_scales=scales, blocks=tuple(blocks), n_states=nx,
-                  reenable_block="tracking" if main_name == "tracking" else None, step=step, kernel=kernel,
-                  gains=gains)
+                  reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,
+                  kernel=kernel,
+                  gains=gains, h=ca.Function("h", [q], [h]), task_check=task_check, operating_point=op_point)

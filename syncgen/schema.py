@@ -64,14 +64,28 @@ SCHEMA: dict = {
             "matrix": {"oneOf": [{"enum": ["hadamard", "common_difference"]},
                                  {"type": "array", "items": {"type": "array", "items": NUMBER}}]},
             "alpha": _per_axis(POSITIVE, "coupled-error weight"),
-            "lambda": {**POSITIVE, "description": "coupled-control weight of the sync loop"}}},
-        "task": {"type": "object", "description": "task modes (not implemented in this version)"},
+            "lambda": {**POSITIVE, "description": "coupled-control weight of the sync loop"},
+            "formulation": {"enum": ["neutral_free", "paper"], "default": "neutral_free",
+                            "description": "coupled_control: what the tracking observer is fed"}}},
+        "task": {"type": "object", "additionalProperties": False,
+                 "description": "task modes: h(q) as expressions (h) or h = matrix q",
+                 "properties": {
+                     "h": {"type": "array", "items": {"type": "string", "maxLength": 2000}},
+                     "matrix": {"type": "array", "items": {"type": "array", "items": NUMBER}},
+                     "constants": {"type": "object", "additionalProperties": NUMBER},
+                     "domain": {"type": "object", "additionalProperties": {
+                         "type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2}}}},
         "control": {"type": "object", "required": ["C", "law", "observer_gain"], "additionalProperties": False,
                     "properties": {**LOOP_PROPS, "sync": {"type": "object", "additionalProperties": False,
                                                           "properties": LOOP_PROPS}}},
         "simulation": {"type": "object", "additionalProperties": False, "properties": {
             "duration": {"type": "number", "exclusiveMinimum": 0, "maximum": 600, "default": 5},
             "record_interval": POSITIVE,
+            "initial_position": _per_axis(NUMBER, "q(0), rad"),
+            "uncertainty": {"type": "object", "additionalProperties": False, "properties": {
+                **{k: {"type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2}
+                   for k in ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_torque")},
+                "seed": {"type": "integer", "minimum": 0}}},
             "plant": {"type": "object", "additionalProperties": False, "properties": {
                 "inertia_scale": _per_axis(POSITIVE, "true / nominal inertia"),
                 "viscous": _per_axis(NONNEGATIVE, "N m s/rad"),
@@ -85,7 +99,8 @@ SCHEMA: dict = {
                  "properties": {"type": {"const": "constant"}, "value": _per_axis(NUMBER, "rad")}},
                 {"type": "object", "required": ["type", "amplitude", "frequency"], "additionalProperties": False,
                  "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(NUMBER, "rad"),
-                                "frequency": {**POSITIVE, "description": "Hz"}}}]},
+                                "frequency": {**POSITIVE, "description": "Hz"},
+                                "offset": _per_axis(NUMBER, "rad"), "phase": _per_axis(NUMBER, "rad")}}]},
             "events": {"type": "array", "items": {
                 "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
                 "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},

@@ -24,10 +24,7 @@ class Trace:
     dq: np.ndarray
     tau: np.ndarray
     status: np.ndarray     # (m,)
-
-    @property
-    def e(self) -> np.ndarray:
-        return self.q - self.ref
+    e: np.ndarray          # (m, n): q - ref, or h(q) - h_ref in the task modes
 
 
 @dataclass(frozen=True)
@@ -38,10 +35,12 @@ class SimResult:
     csv: str
 
 
-def read_csv(text: str, n: int) -> Trace:
+def read_csv(text: str, n: int, h=None) -> Trace:
+    """The simulation's CSV; `h` (a casadi Function q -> h(q)) makes the errors task errors."""
     data = np.loadtxt(text.splitlines()[1:], delimiter=",", ndmin=2)
-    cols = [data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4)]
-    return Trace(data[:, 0], *cols, data[:, -1].astype(int))
+    ref, q, dq, tau = (data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4))
+    task = q if h is None else np.array(h.map(q.shape[0])(q.T)).T
+    return Trace(data[:, 0], ref, q, dq, tau, data[:, -1].astype(int), task - ref)
 
 
 def compile_sim(d: Design, workdir: Path, files: dict[str, bytes] | None = None, cc: str | None = None,
@@ -89,7 +88,7 @@ def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, fl
     summary = json.loads(proc.stdout.strip().splitlines()[-1])
     text = csv_path.read_text()
     csv_path.unlink()
-    trace = read_csv(text, d.spec.n)
+    trace = read_csv(text, d.spec.n, d.h if d.is_task else None)
     sim = d.spec.simulation
     first_event = loss[1] if loss is not None else (sim.events[0].at if sim.events else None)
     band = d.spec.acceptance.steady_state_error_max

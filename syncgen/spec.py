@@ -99,6 +99,17 @@ class Reference:
     type: str                      # constant | sine
     value: tuple[float, ...]       # constant: the value; sine: the amplitude
     frequency: float               # Hz (sine)
+    offset: tuple[float, ...] = ()     # sine: value = offset + amplitude sin(2 pi f t + phase)
+    phase: tuple[float, ...] = ()      # sine: rad
+
+
+@dataclass(frozen=True)
+class Task:
+    """The task function h(q) of the task modes: expressions in the axis names, or h = matrix q."""
+    h: tuple[str, ...] | None
+    matrix: tuple[tuple[float, ...], ...] | None
+    constants: tuple[tuple[str, float], ...]
+    domain: tuple[tuple[float, float], ...]     # per axis; (-inf, inf) where not declared
 
 
 @dataclass(frozen=True)
@@ -131,6 +142,7 @@ class Simulation:
     sensors: Sensors
     record_interval: float
     uncertainty: Uncertainty = Uncertainty((), 1)
+    initial_position: tuple[float, ...] = ()    # q(0); empty: all zero
 
 
 @dataclass(frozen=True)
@@ -157,6 +169,7 @@ class Spec:
     source: str                    # file name, for messages
     sha256: str                    # of the spec file's bytes
     lines: tuple[tuple[str, int], ...] = ()
+    task: Task | None = None       # the task modes' h(q)
 
     @property
     def n(self) -> int:
@@ -353,10 +366,10 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
         dob = _vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0, param=True)
 
     coupling = _read_coupling(ctx, top.required("coupling"), n)
+    task = None
     if coupling.mode in TASK_MODES:
-        raise ctx.error("coupling.mode", f"{coupling.mode.value!r}: the operation-space (task) modes are not "
-                                         "implemented in this version of syncgen")
-    if top.has("task"):
+        task = _read_task(ctx, top.required("task"), axes)
+    elif top.has("task"):
         raise ctx.error("task", f"applies only to the task modes, not to mode {coupling.mode.value!r}")
 
     control_map = _Map(ctx, top.required("control"), "control", ("C", "law", "observer_gain", "sync"))
@@ -372,7 +385,72 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
-                lines=tuple(sorted(ctx.lines.items())))
+                lines=tuple(sorted(ctx.lines.items())), task=task)
+
+
+MAX_TASK_AXES = 6       # J(q)^-1 is generated symbolically: a task controller has at most 6 axes
+TASK_FUNCTIONS = frozenset(("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "abs"))
+
+
+def _read_task(ctx: _Ctx, value, axes) -> Task:
+    n = len(axes)
+    m = _Map(ctx, value, "task", ("h", "matrix", "constants", "domain"))
+    if n > MAX_TASK_AXES:
+        raise ctx.error("axes", f"the task modes support at most {MAX_TASK_AXES} axes, got {n}")
+    if m.has("h") == m.has("matrix"):
+        raise ctx.error("task", "needs exactly one of h (expressions in the axis names) or matrix (h = matrix q)")
+    names = [ax.name for ax in axes]
+    for i, name in enumerate(names):
+        if name in TASK_FUNCTIONS:
+            raise ctx.error(f"axes[{i}].name", f"{name!r} is a function of the task language; rename the axis")
+    constants = []
+    raw = m.optional("constants", {})
+    if not isinstance(raw, dict):
+        raise ctx.error("task.constants", f"must be a mapping of names to numbers, got {_kind(raw)}")
+    for key, val in raw.items():
+        path = f"task.constants.{key}"
+        _identifier(ctx, key, path)
+        if key in names or key in TASK_FUNCTIONS:
+            raise ctx.error(path, f"{key!r} is already {'an axis name' if key in names else 'a function'}")
+        constants.append((key, _number(ctx, val, path)))
+    h = matrix = None
+    if m.has("h"):
+        raw_h = m.required("h")
+        if not isinstance(raw_h, list) or len(raw_h) != n:
+            got = f"{len(raw_h)} entries" if isinstance(raw_h, list) else _kind(raw_h)
+            raise ctx.error("task.h", f"must be a list of {n} expressions (one task coordinate per axis), got {got}")
+        for i, item in enumerate(raw_h):
+            if not isinstance(item, str):
+                raise ctx.error(f"task.h[{i}]", f"must be an expression string, got {_kind(item)}")
+        h = tuple(raw_h)
+    else:
+        if m.has("constants"):
+            raise ctx.error("task.constants", "applies only to task.h expressions, not to task.matrix")
+        matrix, _ = _read_matrix(ctx, m.required("matrix"), "task.matrix", n)
+        if isinstance(m.get("matrix"), str):
+            raise ctx.error("task.matrix", "must be an explicit list of rows (h = matrix q)")
+    domain = [(-math.inf, math.inf)] * n
+    raw_domain = m.optional("domain", {})
+    if not isinstance(raw_domain, dict):
+        raise ctx.error("task.domain", f"must be a mapping of axis names to [low, high], got {_kind(raw_domain)}")
+    for key, pair in raw_domain.items():
+        path = f"task.domain.{key}"
+        if key not in names:
+            near = difflib.get_close_matches(str(key), names, n=1, cutoff=0.6)
+            raise ctx.error(path, f"{_fmt(str(key))} is not an axis name" + (f"; did you mean {near[0]!r}?" if near else
+                                                                           f"; axes: {', '.join(names)}"))
+        if not isinstance(pair, list) or len(pair) != 2:
+            raise ctx.error(path, f"must be a range [low, high], got {_kind(pair)}")
+        lo, hi = _number(ctx, pair[0], f"{path}[0]"), _number(ctx, pair[1], f"{path}[1]")
+        if not lo < hi:
+            raise ctx.error(path, f"must be [low, high] with low < high, got [{lo:g}, {hi:g}]")
+        domain[names.index(key)] = (lo, hi)
+    if h is not None:
+        missing = [name for name, (lo, hi) in zip(names, domain) if math.isinf(lo)]
+        if missing:
+            raise ctx.error("task.domain", f"must bound every axis where J(q) is to be regular; missing: "
+                                           f"{', '.join(missing)}")
+    return Task(h, matrix, tuple(constants), tuple(domain))
 
 
 def _read_axes(ctx: _Ctx, value) -> tuple[Axis, ...]:
@@ -489,7 +567,7 @@ def _read_loop(ctx: _Ctx, value, path: str, n: int, defaults: Loop | None, allow
 
 def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
     m = _Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
-                                        "uncertainty"))
+                                        "uncertainty", "initial_position"))
     duration = _number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
     if duration / ts > 5e7:
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
@@ -516,10 +594,12 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
         rm = _Map(ctx, r, "simulation.reference", ("type", "value"))
         reference = Reference("constant", _vector(ctx, rm.required("value"), "simulation.reference.value", n), 0.0)
     else:
-        rm = _Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency"))
+        rm = _Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
         reference = Reference("sine", _vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n),
                               _number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
-                                      lt=0.5 / ts))
+                                      lt=0.5 / ts),
+                              _vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n),
+                              _vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
     events = []
     raw_events = m.optional("events", [])
     if not isinstance(raw_events, list):
@@ -547,8 +627,9 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
         raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
     if duration / record > 2e6:
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
+    initial = _vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n)
     return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
-                      _read_uncertainty(ctx, m.optional("uncertainty", {})))
+                      _read_uncertainty(ctx, m.optional("uncertainty", {})), initial)
 
 
 UNCERTAIN = {"inertia_scale": {"gt": 0}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},

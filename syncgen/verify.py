@@ -62,7 +62,7 @@ class Report:
         rows = []
         for c in self.checks:
             value = c.value if isinstance(c.value, str) or c.value is None else f"{c.value:.4g}"
-            rows.append(f"{'PASS' if c.passed else 'FAIL'}  {c.name:<34} {value!s:>12}  {c.threshold:<16}"
+            rows.append(f"{'PASS' if c.passed else 'FAIL'}  {c.name:<44} {value!s:>13}  {c.threshold:<20}"
                         f"{'  [' + c.path + ']' if c.path else ''}{'  ' + c.detail if c.detail else ''}")
         verdict = "all checks passed" if self.passed else \
             f"{sum(not c.passed for c in self.checks)} of {len(self.checks)} checks FAILED"
@@ -76,7 +76,15 @@ def _static(d: Design) -> list[Check]:
         label = r.label.split(" ")[0]
         out.append(Check(f"conditioning.{label}", r.cond, f"<= {COND_WARN:g}", r.cond <= COND_WARN, r.path,
                          f"rank {r.rank}/{r.n}, singular values {r.sigma_min:.3g}..{r.sigma_max:.3g}"))
-    if spec.coupling.mode is Mode.COUPLED_ERROR:
+    if d.is_task:
+        tc = d.task_check
+        where = ", ".join(f"{ax.name} = {v:.4g}" for ax, v in zip(spec.axes, tc.worst_at))
+        detail = ("J = task.matrix is constant" if tc.linear else
+                  f"worst of {tc.grid_points} grid points over the domain, at {where}; det J keeps one sign; "
+                  f"run-time threshold on |det J| / prod |J e_k|: {tc.regularity_min:.3g}")
+        out.append(Check("conditioning.J", tc.worst_cond, f"<= {COND_WARN:g}", tc.worst_cond <= COND_WARN,
+                         "task.matrix" if tc.linear else "task.domain", detail))
+    if spec.coupling.mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
         near = min(d.omega_singular_scales) if d.omega_singular_scales else math.inf
         detail = ("no alpha > 0 makes Omega singular" if math.isinf(near)
                   else f"Omega is singular at {near:.4g} x alpha")
@@ -178,10 +186,12 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
     spec = d.spec
     n, ts = spec.n, spec.sample_time
     a = np.array([ax.inertia for ax in spec.axes])
-    ref = np.array(spec.simulation.reference.value) * (0.0 if spec.simulation.reference.type == "sine" else 1.0)
-    ref = np.where(ref == 0, 0.1, ref)
+    r = spec.simulation.reference
+    ref = (np.array(r.offset) + np.array(r.value) * np.sin(np.array(r.phase))) if r.type == "sine" \
+        else np.array(r.value)
     ctl.init()
-    q, w = np.zeros(n), np.zeros(n)
+    q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
+    ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
     diffs, wants = [], []
     for _ in range(TRAJECTORY_STEPS):
         st = ctl.get_state()
@@ -216,6 +226,9 @@ def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
         started = rng.integers(0, 2, nx).astype(float)
         en = (rng.random(n) < 0.85).astype(float)
         q, dq, ref, dref = (rng.normal(0, s, n) for s in (2.0, 5.0, 2.0, 5.0))
+        if d.is_task:      # inside the domain, where the step computes (elsewhere it returns status 2)
+            q = np.array([rng.uniform(lo, hi) if np.isfinite(lo) and np.isfinite(hi) else v
+                          for (lo, hi), v in zip(d.spec.task.domain, q)])
         if d.spec.real == "float":
             x, q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (x, q, dq, ref, dref))
         ctl.set_state(x, started, en)

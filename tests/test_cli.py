@@ -82,3 +82,20 @@ def test_schema_is_json_and_names_the_spec_keys():
     schema = json.loads(r.stdout)
     assert set(schema["required"]) == {"syncgen", "name", "sample_time", "axes", "coupling", "control"}
     assert "acceptance" in schema["properties"]
+
+
+def test_every_example_spec_validates_against_the_published_schema():
+    import jsonschema
+
+    from syncgen.yamlload import load_yaml     # YAML 1.2 numbers (PyYAML alone reads 2.0e4 as a string)
+
+    schema = json.loads(run("schema").stdout)
+    jsonschema.Draft202012Validator.check_schema(schema)
+    validator = jsonschema.Draft202012Validator(schema)
+    specs = sorted((ROOT / "specs").glob("*.yaml")) + sorted((ROOT / "tests" / "client" / "specs").glob("*.yaml"))
+    for path in specs:
+        errors = list(validator.iter_errors(load_yaml(path.read_bytes())[0]))
+        assert not errors, f"{path.name}: {[e.message for e in errors]}"
+    bad = load_yaml(SPEC.read_bytes())[0]
+    bad["axes"][0]["inertai"] = 1
+    assert list(validator.iter_errors(bad))

@@ -78,9 +78,13 @@ def test_integer_types_fit_a_32_bit_mcu(float_builds):
 
 
 def test_the_error_q_minus_ref_is_formed_first_and_q_enters_nowhere_else():
-    """The documented numerical choice: q is used only in q[i] - ref[i], and the law starts with it."""
+    """The documented numerical choice: q is used only in q[i] - ref[i], and the law starts with it.
+    (Configuration-space modes: in the task modes q enters h(q), and the error is h(q) - ref.)"""
     for spec_path in SPECS:
-        name = syncgen.load_spec(spec_path).name
+        spec = syncgen.load_spec(spec_path)
+        if spec.task is not None:
+            continue
+        name = spec.name
         text = (ROOT / "generated" / name / f"{name}.c").read_text()
         body = text[text.index(f"static void {name}__law("):]
         body = body[body.index("{"):body.index("\n}\n")]

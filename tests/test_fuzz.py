@@ -73,11 +73,29 @@ def _clang() -> str:
     return cc
 
 
+def _domain(build_dir: Path, name: str) -> list[str]:
+    """Task builds: -DFUZZ_Q_LO/HI, the domain of every axis (plausible positions are drawn in it)."""
+    manifest = json.loads((build_dir / "manifest.json").read_text())
+    if not manifest["mode"].startswith("task"):
+        return []
+    spec = _spec(ROOT / "specs" / manifest["spec"])
+    bounds = [spec["task"].get("domain", {}).get(ax["name"], [-10.0, 10.0]) for ax in spec["axes"]]
+    return [f"-DFUZZ_Q_LO={','.join(repr(float(b[0])) for b in bounds)}",
+            f"-DFUZZ_Q_HI={','.join(repr(float(b[1])) for b in bounds)}"]
+
+
 def compile_driver(build_dir: Path, name: str, exe: Path, controller: Path | None = None,
                    nan_probe: bool = False) -> None:
-    cmd = [_clang(), *FLAGS, f"-I{build_dir}", f'-DHDR="{name}.h"', f"-DPFX={name}", f"-DUPFX={name.upper()}"]
+    cmd = [_clang(), *FLAGS, f"-I{build_dir}", f'-DHDR="{name}.h"', f"-DPFX={name}", f"-DUPFX={name.upper()}",
+           *_domain(build_dir, name)]
     if nan_probe:
         cmd += ["-DNAN_PROBE", "-include", str(FUZZ_DIR / "nan_probe.h")]
+        # the emitter writes a saturation against a constant as a select, (x < c) ? x : c, which
+        # maps NaN to c just as fmin does: route those through the probes too, in a copy
+        source = (controller or build_dir / f"{name}.c").read_text()
+        probed = re.sub(SELECT, lambda m: f"{'fmin' if m.group(2) == '<' else 'fmax'}{'f' if m.group(3).endswith('f') or m.group(3).endswith('f)') else ''}({m.group(1)}, {m.group(3)})", source)
+        controller = exe.parent / f"{name}_probed.c"
+        controller.write_text(probed)
     cmd += [str(DRIVER), str(controller or build_dir / f"{name}.c"), "-lm", "-o", str(exe)]
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0 and not proc.stderr.strip(), f"{' '.join(cmd)}\n{proc.stdout}{proc.stderr}"
@@ -147,7 +165,8 @@ def test_fuzz_runs_repeat(tmp_path):
 # The fuzzer must bite: mutants of gantry2.c that break one promise each are caught. The patterns
 # are loose on purpose (the generator's text changes); a pattern that stops matching fails loudly.
 MUTANTS = {
-    "saturation_too_wide": (r"fmin\((\w+), 800\.0\)", r"fmin(\1, 900.0)", "above the torque limit"),
+    "saturation_too_wide": (r"\((\w+) < 800\.0\) \? \1 : 800\.0", r"(\1 < 900.0) ? \1 : 900.0",
+                            "above the torque limit"),
     "no_finiteness_check": (r"#include <math\.h>",
                             "#include <math.h>\n#undef isfinite\n#define isfinite(x) ((void)(x), 1)",
                             r"status 0 (with a non-finite torque|left a non-finite number in the state)"),
@@ -181,13 +200,16 @@ def test_fuzzer_catches_broken_controller(mutant, tmp_path):
 # A NaN computed inside the step (0 * inf on an axis whose tracking is off, inf - inf) used to reach
 # the saturation's fmin/fmax and come out as a finite full-scale torque with status 0 (gantry2: step
 # once at rest, set_tracking_enabled(s, 0, 0), then q[0] = 1e303). The step now also checks the sum of
-# the unsaturated torques and sigmas; the probe counts any NaN that still reaches fmin/fmax unseen.
+# the unsaturated torques and sigmas; the probe counts any NaN that still reaches a saturation unseen.
 PROBE_CALLS = max(CALLS, 1_000_000)
 
 
 # only the builds whose step calls fmin/fmax (torque limits, the sliding law's sat): elsewhere the
 # probe has nothing to see
-PROBED = [(n, p) for n, p in BUILDS if re.search(r"\bfm(in|ax)f?\(", (ROOT / "generated" / n / f"{n}.c").read_text())]
+SELECT = r"\((\w+) ([<>]) (\(?-?[0-9][0-9.e+-]*f?\)?)\) \? \1 : \3(?=;)"
+PROBED = [(n, p) for n, p in BUILDS
+          if any(re.search(pattern, (ROOT / "generated" / n / f"{n}.c").read_text())
+                 for pattern in (r"\bfm(in|ax)f?\(", SELECT))]
 
 
 def test_the_probe_sees_the_saturating_builds():

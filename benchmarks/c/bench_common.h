@@ -24,6 +24,7 @@ typedef BENCH_REAL breal;
 BENCH_DECLARE(sg)      /* (a) syncgen: the generated sg_step (finite checks included) */
 BENCH_DECLARE(sglaw)   /* (a') syncgen: its straight-line kernel sg__law only, plus the state copy */
 BENCH_DECLARE(cas)     /* (b) CasADi CodeGenerator: step(arg, res, iw, w, mem), plus the state copy */
+BENCH_DECLARE(casd)    /* (b0) the same of the law built with dense matrix products: dstep(...) */
 BENCH_DECLARE(dense)   /* (c) hand-written dense loops, plus the state update */
 
 #endif

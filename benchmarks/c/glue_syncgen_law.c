@@ -9,6 +9,7 @@
 #include "bench_common.h"
 
 static sg_state st;
+static volatile breal chk_sink;   /* keeps the kernel's chk output computed */
 
 void bench_sglaw_set(const breal *x, const breal *started, const breal *en)
 {
@@ -33,8 +34,10 @@ void bench_sglaw_get(breal *x)
 int bench_sglaw_step(const breal *q, const breal *dq, const breal *ref, const breal *dref, breal *tau)
 {
     breal xn[BNX];
+    breal chk[1];
     int i;
-    sg__law(st.x, st.started, st.enabled, q, dq, ref, dref, tau, xn);
+    sg__law(st.x, st.started, st.enabled, q, dq, ref, dref, tau, xn, chk);
+    chk_sink = chk[0];
     for (i = 0; i < BNX; i++) {
         st.x[i] = xn[i];
         st.started[i] = (breal)1;

@@ -32,6 +32,7 @@ static const struct impl impls[] = {
     {"sg", bench_sg_set, bench_sg_get, bench_sg_step},
     {"sglaw", bench_sglaw_set, bench_sglaw_get, bench_sglaw_step},
     {"cas", bench_cas_set, bench_cas_get, bench_cas_step},
+    {"casd", bench_casd_set, bench_casd_get, bench_casd_step},
     {"dense", bench_dense_set, bench_dense_get, bench_dense_step},
 };
 #define N_IMPLS ((int)(sizeof impls / sizeof impls[0]))

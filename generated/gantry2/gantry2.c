@@ -57,39 +57,39 @@ static void gantry2__law(const gantry2_real x[GANTRY2_N_STATES],
     const gantry2_real v15 = 15.0 * v11;
     const gantry2_real v16 = v14 - v15;
     const gantry2_real v17 = 5.56701030927835 * v16;
-    const gantry2_real v18 = (-0.8) * v0;
-    const gantry2_real v19 = 1.8 * v2;
-    const gantry2_real v20 = v18 + v19;
+    const gantry2_real v18 = 1.8 * v2;
+    const gantry2_real v19 = 0.8 * v0;
+    const gantry2_real v20 = v18 - v19;
     const gantry2_real v21 = 40.0 * v20;
-    const gantry2_real v22 = (-0.8) * v6;
-    const gantry2_real v23 = 1.8 * v8;
-    const gantry2_real v24 = v22 + v23;
+    const gantry2_real v22 = 1.8 * v8;
+    const gantry2_real v23 = 0.8 * v6;
+    const gantry2_real v24 = v22 - v23;
     const gantry2_real v25 = v21 + v24;
     const gantry2_real v26 = 768.8365361336421 * v25;
     const gantry2_real v27 = x[3] - v26;
     const gantry2_real v28 = (started[3] != 0.0) ? v27 : 0.0;
     const gantry2_real v29 = 15.0 * v25;
     const gantry2_real v30 = v28 - v29;
-    const gantry2_real v31 = (-2.4742268041237114) * v30;
-    const gantry2_real v32 = v17 + v31;
+    const gantry2_real v31 = 2.4742268041237114 * v30;
+    const gantry2_real v32 = v17 - v31;
     const gantry2_real v33 = en[0] * v32;
     const gantry2_real v34 = 9226.038433603706 * dq[0];
     const gantry2_real v35 = x[0] - v34;
     const gantry2_real v36 = (started[0] != 0.0) ? v35 : 0.0;
     const gantry2_real v37 = v33 + v36;
-    const gantry2_real v38 = fmax(v37, (-800.0));
-    const gantry2_real v39 = fmin(v38, 800.0);
+    const gantry2_real v38 = (v37 > (-800.0)) ? v37 : (-800.0);
+    const gantry2_real v39 = (v38 < 800.0) ? v38 : 800.0;
     tau[0] = v39;
-    const gantry2_real v40 = 2.474226804123711 * v16;
-    const gantry2_real v41 = 5.567010309278349 * v30;
+    const gantry2_real v40 = 2.4742268041237114 * v16;
+    const gantry2_real v41 = 5.56701030927835 * v30;
     const gantry2_real v42 = v40 + v41;
     const gantry2_real v43 = en[1] * v42;
     const gantry2_real v44 = 9226.038433603706 * dq[1];
     const gantry2_real v45 = x[1] - v44;
     const gantry2_real v46 = (started[1] != 0.0) ? v45 : 0.0;
     const gantry2_real v47 = v43 + v46;
-    const gantry2_real v48 = fmax(v47, (-800.0));
-    const gantry2_real v49 = fmin(v48, 800.0);
+    const gantry2_real v48 = (v47 > (-800.0)) ? v47 : (-800.0);
+    const gantry2_real v49 = (v48 < 800.0) ? v48 : 800.0;
     tau[1] = v49;
     const gantry2_real v50 = v36 + v34;
     const gantry2_real v51 = v39 - v50;
@@ -118,9 +118,9 @@ static void gantry2__law(const gantry2_real x[GANTRY2_N_STATES],
     const gantry2_real v72 = v62 + v71;
     xn[2] = v72;
     const gantry2_real v73 = v28 + v26;
-    const gantry2_real v74 = (-0.06666666666666667) * v63;
-    const gantry2_real v75 = 0.15 * v65;
-    const gantry2_real v76 = v74 + v75;
+    const gantry2_real v74 = 0.15 * v65;
+    const gantry2_real v75 = 0.06666666666666667 * v63;
+    const gantry2_real v76 = v74 - v75;
     const gantry2_real v77 = v76 - v73;
     const gantry2_real v78 = 768.8365361336421 * v25;
     const gantry2_real v79 = v77 + v78;
@@ -177,11 +177,13 @@ int gantry2_step(gantry2_state *s,
         bad = gantry2__count_not_finite(t, GANTRY2_N_AXES) + gantry2__count_not_finite(xn, GANTRY2_N_STATES) +
               gantry2__count_not_finite(chk, 1);
     }
-    if (bad != 0) {
+    if ((bad != 0) || (status != GANTRY2_OK)) {
         for (i = 0; i < GANTRY2_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        status = GANTRY2_NOT_FINITE;
+        if (status == GANTRY2_OK) {
+            status = GANTRY2_NOT_FINITE;
+        }
     } else {
         for (i = 0; i < GANTRY2_N_STATES; i++) {
             s->x[i] = xn[i];

@@ -68,8 +68,8 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
     const paper4_finite_time_real v23 = x[0] - v22;
     const paper4_finite_time_real v24 = (started[0] != 0.0f) ? v23 : 0.0f;
     const paper4_finite_time_real v25 = v21 + v24;
-    const paper4_finite_time_real v26 = fmaxf(v25, (-5.0f));
-    const paper4_finite_time_real v27 = fminf(v26, 5.0f);
+    const paper4_finite_time_real v26 = (v25 > (-5.0f)) ? v25 : (-5.0f);
+    const paper4_finite_time_real v27 = (v26 < 5.0f) ? v26 : 5.0f;
     tau[0] = v27;
     const paper4_finite_time_real v28 = q[1] - ref[1];
     const paper4_finite_time_real v29 = 100.0f * v28;
@@ -97,8 +97,8 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
     const paper4_finite_time_real v51 = x[1] - v50;
     const paper4_finite_time_real v52 = (started[1] != 0.0f) ? v51 : 0.0f;
     const paper4_finite_time_real v53 = v49 + v52;
-    const paper4_finite_time_real v54 = fmaxf(v53, (-5.0f));
-    const paper4_finite_time_real v55 = fminf(v54, 5.0f);
+    const paper4_finite_time_real v54 = (v53 > (-5.0f)) ? v53 : (-5.0f);
+    const paper4_finite_time_real v55 = (v54 < 5.0f) ? v54 : 5.0f;
     tau[1] = v55;
     const paper4_finite_time_real v56 = q[2] - ref[2];
     const paper4_finite_time_real v57 = 250.0f * v56;
@@ -126,8 +126,8 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
     const paper4_finite_time_real v79 = x[2] - v78;
     const paper4_finite_time_real v80 = (started[2] != 0.0f) ? v79 : 0.0f;
     const paper4_finite_time_real v81 = v77 + v80;
-    const paper4_finite_time_real v82 = fmaxf(v81, (-5.0f));
-    const paper4_finite_time_real v83 = fminf(v82, 5.0f);
+    const paper4_finite_time_real v82 = (v81 > (-5.0f)) ? v81 : (-5.0f);
+    const paper4_finite_time_real v83 = (v82 < 5.0f) ? v82 : 5.0f;
     tau[2] = v83;
     const paper4_finite_time_real v84 = q[3] - ref[3];
     const paper4_finite_time_real v85 = 330.0f * v84;
@@ -155,8 +155,8 @@ static void paper4_finite_time__law(const paper4_finite_time_real x[PAPER4_FINIT
     const paper4_finite_time_real v107 = x[3] - v106;
     const paper4_finite_time_real v108 = (started[3] != 0.0f) ? v107 : 0.0f;
     const paper4_finite_time_real v109 = v105 + v108;
-    const paper4_finite_time_real v110 = fmaxf(v109, (-5.0f));
-    const paper4_finite_time_real v111 = fminf(v110, 5.0f);
+    const paper4_finite_time_real v110 = (v109 > (-5.0f)) ? v109 : (-5.0f);
+    const paper4_finite_time_real v111 = (v110 < 5.0f) ? v110 : 5.0f;
     tau[3] = v111;
     const paper4_finite_time_real v112 = v24 + v22;
     const paper4_finite_time_real v113 = v27 - v112;
@@ -276,11 +276,13 @@ int paper4_finite_time_step(paper4_finite_time_state *s,
         bad = paper4_finite_time__count_not_finite(t, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(xn, PAPER4_FINITE_TIME_N_STATES) +
               paper4_finite_time__count_not_finite(chk, 1);
     }
-    if (bad != 0) {
+    if ((bad != 0) || (status != PAPER4_FINITE_TIME_OK)) {
         for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
             tau[i] = 0.0f;
         }
-        status = PAPER4_FINITE_TIME_NOT_FINITE;
+        if (status == PAPER4_FINITE_TIME_OK) {
+            status = PAPER4_FINITE_TIME_NOT_FINITE;
+        }
     } else {
         for (i = 0; i < PAPER4_FINITE_TIME_N_STATES; i++) {
             s->x[i] = xn[i];

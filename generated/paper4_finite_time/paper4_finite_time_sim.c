@@ -5,7 +5,7 @@
  * sample (zero-order hold), driven by the generated controller at PAPER4_FINITE_TIME_SAMPLE_TIME:
  *   a_k s_k q_k'' = tau_k - b_k w_k - c_k tanh(w_k / 0.01) - k_c (springs to the neighbours)
  *                   - load_k - step_k(t)
- * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = 0.
+ * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: paper4_finite_time_sim OUT.csv [PLANT]   writes one row every 21 samples (t, ref, q, dq,
  * tau per axis, status) and prints a one-line JSON summary (computed at every sample) to stdout.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
@@ -38,7 +38,10 @@ static const struct plant spec_plant = {
     { 0.0, 0.0, 0.0, 0.0 },
     0.0
 };
-static const double ref_value[N] = { 1.0, 2.0, 3.0, 4.0 };
+static const double ref_value[N] = { 1.0, 2.0, 3.0, 4.0 };     /* constant: the value; sine: the amplitude */
+static const double ref_offset[N] = { 0.0, 0.0, 0.0, 0.0 };
+static const double ref_phase[N] = { 0.0, 0.0, 0.0, 0.0 };      /* rad */
+static const double q_initial[N] = { 0.0, 0.0, 0.0, 0.0 };
 static const double step_at = -1.0;     /* s; negative: no step disturbance */
 static const double ref_frequency = 0.0;   /* Hz; 0: constant reference */
 static const double counts_per_rad = 14016.0;   /* 0: ideal position sensor */
@@ -92,7 +95,7 @@ static double measure(double q)
 int main(int argc, char **argv)
 {
     static paper4_finite_time_state ctl;
-    double q[N] = {0}, w[N] = {0}, tau[N] = {0}, qm_prev[N], vel[N] = {0}, max_tau[N] = {0};
+    double q[N], w[N] = {0}, tau[N] = {0}, qm_prev[N], vel[N] = {0}, max_tau[N] = {0};
     paper4_finite_time_real cq[N], cdq[N], cref[N], cdref[N], ctau[N];
     long k, rejected = 0;
     int i, status = 0;
@@ -140,6 +143,7 @@ int main(int argc, char **argv)
     fprintf(out, "t,ref_q1,ref_q2,ref_q3,ref_q4,q_q1,q_q2,q_q3,q_q4,dq_q1,dq_q2,dq_q3,dq_q4,tau_q1,tau_q2,tau_q3,tau_q4,status\n");
     paper4_finite_time_init(&ctl);
     for (i = 0; i < N; i++) {
+        q[i] = q_initial[i];
         qm_prev[i] = measure(q[i]);
     }
     for (k = 0; k <= STEPS; k++) {
@@ -155,8 +159,8 @@ int main(int argc, char **argv)
             const double qm = measure(q[i]);
             double r = ref_value[i], dr = 0.0;
             if (ref_frequency > 0.0) {
-                r = ref_value[i] * sin(TWO_PI * ref_frequency * t);
-                dr = ref_value[i] * TWO_PI * ref_frequency * cos(TWO_PI * ref_frequency * t);
+                r = ref_offset[i] + ref_value[i] * sin(TWO_PI * ref_frequency * t + ref_phase[i]);
+                dr = ref_value[i] * TWO_PI * ref_frequency * cos(TWO_PI * ref_frequency * t + ref_phase[i]);
             }
             if (velocity_filter > 0.0) {
                 vel[i] += velocity_filter * ((k > 0 ? (qm - qm_prev[i]) / TS : 0.0) - vel[i]);

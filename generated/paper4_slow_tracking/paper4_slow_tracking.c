@@ -217,11 +217,13 @@ int paper4_slow_tracking_step(paper4_slow_tracking_state *s,
         bad = paper4_slow_tracking__count_not_finite(t, PAPER4_SLOW_TRACKING_N_AXES) + paper4_slow_tracking__count_not_finite(xn, PAPER4_SLOW_TRACKING_N_STATES) +
               paper4_slow_tracking__count_not_finite(chk, 1);
     }
-    if (bad != 0) {
+    if ((bad != 0) || (status != PAPER4_SLOW_TRACKING_OK)) {
         for (i = 0; i < PAPER4_SLOW_TRACKING_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        status = PAPER4_SLOW_TRACKING_NOT_FINITE;
+        if (status == PAPER4_SLOW_TRACKING_OK) {
+            status = PAPER4_SLOW_TRACKING_NOT_FINITE;
+        }
     } else {
         for (i = 0; i < PAPER4_SLOW_TRACKING_N_STATES; i++) {
             s->x[i] = xn[i];

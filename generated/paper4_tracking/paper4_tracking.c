@@ -217,11 +217,13 @@ int paper4_tracking_step(paper4_tracking_state *s,
         bad = paper4_tracking__count_not_finite(t, PAPER4_TRACKING_N_AXES) + paper4_tracking__count_not_finite(xn, PAPER4_TRACKING_N_STATES) +
               paper4_tracking__count_not_finite(chk, 1);
     }
-    if (bad != 0) {
+    if ((bad != 0) || (status != PAPER4_TRACKING_OK)) {
         for (i = 0; i < PAPER4_TRACKING_N_AXES; i++) {
             tau[i] = 0.0;
         }
-        status = PAPER4_TRACKING_NOT_FINITE;
+        if (status == PAPER4_TRACKING_OK) {
+            status = PAPER4_TRACKING_NOT_FINITE;
+        }
     } else {
         for (i = 0; i < PAPER4_TRACKING_N_STATES; i++) {
             s->x[i] = xn[i];

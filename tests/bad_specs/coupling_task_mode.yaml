@@ -1,19 +1,19 @@
-# expect: 'task': the operation-space (task) modes are not implemented
+# expect: task.h: must be a list of 2 expressions
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4
 axes:
   - {name: q1, inertia: 1.0e-3}
   - {name: q2, inertia: 1.0e-3}
-  - {name: q3, inertia: 1.0e-3}
-  - {name: q4, inertia: 1.0e-3}
 disturbance_observer: {gain: 2500}
-coupling: {mode: task}  # <- error
+coupling: {mode: task}
+task:
+  h: ["q1 + q2"]  # <- error
 control:
-  C: [250, 100, 250, 330]
+  C: [250, 100]
   law: {type: linear, K: 6.5}
   observer_gain: 2500
 simulation:
   duration: 1
-  reference: {type: constant, value: [1, 2, 3, 4]}
-acceptance: {settling_time_max: 1.5}
+  initial_position: [0.3, 1.2]
+  reference: {type: constant, value: [0.3, 0.3]}

@@ -37,6 +37,20 @@
 
 typedef F(real) real_t;
 
+/* Task builds (the harness defines SG_Q0 and SG_REF0): start at rest inside the domain and move the
+ * task reference by a small amount; otherwise start at SG_OFFSET and move each axis by 0.5 rad. */
+#ifdef SG_Q0
+static const double q_start[] = {SG_Q0};
+static const double ref_start[] = {SG_REF0};
+#define SG_MOVE 0.02
+#define Q_START(i) q_start[i]
+#define REF_START(i) ref_start[i]
+#else
+#define SG_MOVE 0.5
+#define Q_START(i) 0.0
+#define REF_START(i) (0.01 * (i))
+#endif
+
 static void print_bits(const void *p, unsigned size)
 {
     unsigned char b[8];
@@ -59,7 +73,7 @@ int main(void)
     int k, i, failed = 0;
 
     for (i = 0; i < N; i++) {
-        q[i] = SG_OFFSET;
+        q[i] = SG_OFFSET + Q_START(i);
         w[i] = 0.0;
         inertia[i] = 1.0e-3 * scale[i % 4];
     }
@@ -76,8 +90,8 @@ int main(void)
         for (i = 0; i < N; i++) {
             qr[i] = (real_t)q[i];
             wr[i] = (real_t)w[i];
-            ref[i] = (real_t)(SG_OFFSET + 0.5 * (3.0 * s * s - 2.0 * s * s * s) + 0.01 * i);
-            dref[i] = (real_t)(0.5 * (6.0 * s - 6.0 * s * s) / duration);
+            ref[i] = (real_t)(SG_OFFSET + SG_MOVE * (3.0 * s * s - 2.0 * s * s * s) + REF_START(i));
+            dref[i] = (real_t)(SG_MOVE * (6.0 * s - 6.0 * s * s) / duration);
         }
         status = F(step)(&st, qr, wr, ref, dref, tau);
         failed |= status != U(OK);

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent.parent
 DRIVER = HERE / "driver.c"
 STARTUP = HERE / "startup.c"
 
@@ -46,9 +47,21 @@ def run(cmd: list[str], timeout: float = 120, **kw) -> subprocess.CompletedProce
     return proc
 
 
+def task_start(build_dir: Path) -> list[str]:
+    """For a task-mode build: start inside the domain (its operating point) on the task reference."""
+    manifest = json.loads((build_dir / "manifest.json").read_text())
+    if not manifest["mode"].startswith("task"):
+        return []
+    import syncgen
+    d = syncgen.design(syncgen.load_spec(ROOT / "specs" / manifest["spec"]), emit_c=False)
+    q0 = list(d.operating_point)
+    ref0 = [float(v) for v in np.array(d.h(q0)).ravel()]
+    return [f"-DSG_Q0={','.join(map(repr, q0))}", f"-DSG_REF0={','.join(map(repr, ref0))}"]
+
+
 def driver_defines(build_dir: Path, name: str, offset: float = 0.0) -> list[str]:
     return [f"-I{build_dir}", f'-DSG_HEADER="{name}.h"', f"-DSG_NAME={name}", f"-DSG_UPPER={name.upper()}",
-            f"-DSG_OFFSET={offset!r}"]
+            f"-DSG_OFFSET={offset!r}", *task_start(build_dir)]
 
 
 def build_host(build_dir: Path, name: str, out: Path, cc: str = "gcc") -> Path:

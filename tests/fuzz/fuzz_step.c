@@ -281,6 +281,13 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) {
                 ref[i] = (real_t)(sign() * 10.0 * uniform());
                 q[i] = (real_t)((double)ref[i] + scale * (2.0 * uniform() - 1.0));
+#ifdef FUZZ_Q_LO
+                /* a task build: positions inside its domain (outside, the step returns status 2) */
+                if (below(10) != 0) {
+                    static const double lo[N] = {FUZZ_Q_LO}, hi[N] = {FUZZ_Q_HI};
+                    q[i] = (real_t)(lo[i] + (hi[i] - lo[i]) * uniform());
+                }
+#endif
                 dref[i] = (real_t)(sign() * uniform());
                 dq[i] = (real_t)((double)dref[i] + scale * (2.0 * uniform() - 1.0));
             }

@@ -1,0 +1,120 @@
+"""The task modes' h(q): its SX expression, its Jacobian by AD, and J's regularity on the domain.
+
+J must be regular wherever the machine may be: `check_domain` evaluates it on a grid over the
+declared domain (about 20000 points) and rejects the spec if J is singular at a grid point or if
+det J changes sign between two neighbouring points (then, by continuity, J is singular between
+them). The generated step checks at run time that q is inside the domain and that J's
+regularity ratio |det J| / prod_k |J e_k| (1 for orthogonal columns, 0 when singular) is above
+half its smallest value on the grid; otherwise it returns status 2.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import expr
+from .errors import SpecError
+from .spec import Spec
+
+GRID_POINTS = 20000
+
+
+@dataclass(frozen=True)
+class TaskCheck:
+    worst_cond: float              # largest condition number of J on the grid
+    worst_at: tuple[float, ...]    # where
+    regularity_min: float          # run-time threshold on the regularity ratio (0: J is constant)
+    grid_points: int
+    linear: bool                   # h = matrix q
+
+
+def build(spec: Spec, q: ca.SX) -> ca.SX:
+    """h(q) as an SX column."""
+    task = spec.task
+    if task.matrix is not None:
+        return ca.DM(np.array(task.matrix, dtype=float)) @ q
+    symbols = {ax.name: q[k] for k, ax in enumerate(spec.axes)}
+    constants = dict(task.constants)
+    parts = [expr.parse(text, symbols, constants, f"task.h[{i}]", line=spec.line_of(f"task.h[{i}]"),
+                        source=spec.source) for i, text in enumerate(task.h)]
+    return ca.vertcat(*parts)
+
+
+def regularity_ratio(J: ca.SX) -> ca.SX:
+    """|det J| / prod of J's column norms: scale-free, 1 for orthogonal columns, 0 when singular."""
+    norms = ca.DM.ones(1)
+    for k in range(J.shape[1]):
+        norms = norms * ca.sqrt(ca.sumsqr(J[:, k]))
+    return ca.fabs(ca.det(J)) / norms
+
+
+def _error(spec: Spec, path: str, message: str) -> SpecError:
+    return SpecError(message, path=path, line=spec.line_of(path), source=spec.source)
+
+
+def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool = True) -> TaskCheck:
+    """Evaluate J on a grid over the domain; raise SpecError at a singular configuration.
+    grid=False (a design variant of an already checked spec) evaluates J at the domain's centre only."""
+    n = spec.n
+    task = spec.task
+    names = [ax.name for ax in spec.axes]
+    jfun = ca.Function("task_jacobian", [q], [J])
+    if task.matrix is not None:
+        Jn = np.array(jfun(np.zeros(n)))
+        sv = np.linalg.svd(Jn, compute_uv=False)
+        if sv[-1] <= sv[0] * n * np.finfo(float).eps:
+            raise _error(spec, "task.matrix", f"J = task.matrix is singular (smallest singular value {sv[-1]:.3g})")
+        cond = float(sv[0] / sv[-1])
+        if cond > hard_limit:
+            raise _error(spec, "task.matrix", f"J = task.matrix is numerically singular: condition number "
+                                              f"{cond:.3g} exceeds the hard limit {hard_limit:.0e}")
+        return TaskCheck(cond, tuple([0.0] * n), 0.0, 1, True)
+    per_axis = max(3, int(GRID_POINTS ** (1.0 / n))) if grid else 1
+    axes = [np.linspace(lo, hi, per_axis) if grid else np.array([(lo + hi) / 2]) for lo, hi in task.domain]
+    grid = np.array(list(itertools.product(*axes))).T              # (n, N)
+    N = grid.shape[1]
+    Js = np.array(jfun.map(N)(grid)).reshape(n, N, n).transpose(1, 0, 2)   # (N, n, n): Js[i] = J(grid[:, i])
+    sv = np.linalg.svd(Js, compute_uv=False)                       # (N, n)
+    with np.errstate(divide="ignore"):
+        cond = np.where(sv[:, -1] > sv[:, 0] * n * np.finfo(float).eps, sv[:, 0] / sv[:, -1], np.inf)
+    where = lambda i: ", ".join(f"{nm} = {grid[k, i]:.6g}" for k, nm in enumerate(names))  # noqa: E731
+    worst = int(np.argmax(cond))
+    if not np.isfinite(cond[worst]) or cond[worst] > hard_limit:
+        raise _error(spec, "task.domain", f"J(q) is singular in the domain at {where(worst)} (condition number "
+                                          f"{cond[worst]:.3g}); shrink the domain or change h")
+    det = np.linalg.det(Js).reshape([per_axis] * n)
+    for k in range(n):
+        a, b = np.take(det, range(per_axis - 1), axis=k), np.take(det, range(1, per_axis), axis=k)
+        flips = np.argwhere(np.sign(a) != np.sign(b))
+        if flips.size:
+            idx = list(flips[0])
+            lo = [axes[j][idx[j]] for j in range(n)]
+            hi = list(lo)
+            hi[k] = axes[k][idx[k] + 1]
+            mid = ", ".join(f"{nm} = {(x + y) / 2:.6g}" for nm, x, y in zip(names, lo, hi))
+            raise _error(spec, "task.domain", f"J(q) is singular in the domain: det J changes sign between grid "
+                                              f"points, near {mid}; shrink the domain or change h")
+    norms = np.linalg.norm(Js, axis=1)                              # column norms, (N, n)
+    ratio = np.abs(np.linalg.det(Js)) / np.prod(norms, axis=1)
+    return TaskCheck(float(cond[worst]), tuple(float(v) for v in grid[:, worst]), 0.5 * float(np.min(ratio)), N,
+                     False)
+
+
+def operating_point(spec: Spec) -> np.ndarray:
+    """Where to linearize: the simulation's initial position if it lies in the domain, else its centre."""
+    q0 = np.array(spec.simulation.initial_position or [0.0] * spec.n, dtype=float)
+    lo = np.array([d[0] for d in spec.task.domain])
+    hi = np.array([d[1] for d in spec.task.domain])
+    if np.all((q0 >= lo) & (q0 <= hi)):
+        return q0
+    return np.where(np.isfinite(lo) & np.isfinite(hi), (lo + hi) / 2, np.clip(q0, lo, hi))
+
+
+def finite_domain(spec: Spec) -> list[tuple[int, float, float]]:
+    """(axis, low, high) for every axis with a declared bound."""
+    return [(k, lo, hi) for k, (lo, hi) in enumerate(spec.task.domain) if not (math.isinf(lo) and math.isinf(hi))]

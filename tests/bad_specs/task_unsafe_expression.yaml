@@ -1,0 +1,20 @@
+# expect: task.h[0]: unknown function '__import__' at column 1
+syncgen: 1
+name: rig4
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3}
+  - {name: q2, inertia: 1.0e-3}
+disturbance_observer: {gain: 2500}
+coupling: {mode: task}
+task:
+  h: ["__import__('os')", "q2"]  # <- error
+  domain: {q1: [-1, 1], q2: [0.2, 2]}
+control:
+  C: [250, 100]
+  law: {type: linear, K: 6.5}
+  observer_gain: 2500
+simulation:
+  duration: 1
+  initial_position: [0.3, 1.2]
+  reference: {type: constant, value: [0.3, 0.3]}
