@@ -62,23 +62,29 @@ def _finish(fig, ax_list, spec: Spec, what: str, path: Path) -> Path:
     return path
 
 
+def _labels(spec: Spec) -> list[str]:
+    """Curve names: the axes, or the task coordinates h[k] in the task modes."""
+    return [f"h[{k}]" for k in range(spec.n)] if spec.task is not None else [ax.name for ax in spec.axes]
+
+
 def _errors(spec: Spec, result: SimResult, path: Path) -> Path:
     t, e = result.trace.t, result.trace.e
     fig, (full, zoom) = _figure(2)
     tail = t >= t[0] + (1 - STEADY_FRACTION) * (t[-1] - t[0])
-    for k, axis in enumerate(spec.axes):
-        full.plot(t, e[:, k], linewidth=1.2, label=axis.name)
-        zoom.plot(t[tail], e[tail, k], linewidth=1.0, label=axis.name)
-    full.set_ylabel("e = q - ref [rad]")
+    for k, label in enumerate(_labels(spec)):
+        full.plot(t, e[:, k], linewidth=1.2, label=label)
+        zoom.plot(t[tail], e[tail, k], linewidth=1.0, label=label)
+    full.set_ylabel("e = h(q) - h_ref [task units]" if spec.task is not None else "e = q - ref [rad]")
     full.legend(loc="lower right", ncols=min(len(spec.axes), 6), fontsize=9)
     zoom.set_xlim(t[tail][0], t[-1])
     zoom.set_yscale("symlog", linthresh=_linthresh(e[tail]))   # linear near 0, log beyond
-    zoom.set_ylabel(f"e [rad], last {STEADY_FRACTION:.0%} (symlog)")
+    zoom.set_ylabel(f"e [{'task units' if spec.task is not None else 'rad'}], last {STEADY_FRACTION:.0%} (symlog)")
     band = spec.acceptance.steady_state_error_max
     if band is not None:
         for sign in (1, -1):
             zoom.axhline(sign * band, color="k", linestyle="--", linewidth=0.8)
-    return _finish(fig, [full, zoom], spec, "motion tracking errors", path)
+    return _finish(fig, [full, zoom], spec, "task errors" if spec.task is not None else "motion tracking errors",
+                   path)
 
 
 def _torques(spec: Spec, result: SimResult, path: Path) -> Path:
@@ -105,7 +111,7 @@ def _sync(spec: Spec, result: SimResult, path: Path) -> Path:
     limit = spec.acceptance.sync_error_max
     if limit is not None:
         ax.axhline(limit, color="k", linestyle="--", linewidth=0.8, label="acceptance limit")
-    ax.set_ylabel("sync error [rad]")
+    ax.set_ylabel(f"sync error [{'task units' if spec.task is not None else 'rad'}]")
     ax.legend(loc="upper right", fontsize=9)
     return _finish(fig, [ax], spec, "synchronization error", path)
 
@@ -113,12 +119,16 @@ def _sync(spec: Spec, result: SimResult, path: Path) -> Path:
 def _positions(spec: Spec, result: SimResult, path: Path) -> Path:
     tr = result.trace
     fig, (ax,) = _figure()
-    for k, axis in enumerate(spec.axes):
-        (line,) = ax.plot(tr.t, tr.q[:, k], linewidth=1.2, label=f"{axis.name}")
+    task = spec.task is not None
+    values = tr.e + tr.ref if task else tr.q          # h(q) in the task modes
+    for k, label in enumerate(_labels(spec)):
+        (line,) = ax.plot(tr.t, values[:, k], linewidth=1.2, label=label)
         ax.plot(tr.t, tr.ref[:, k], color=line.get_color(), linestyle="--", linewidth=0.9)
-    ax.set_ylabel("position [rad]")
-    ax.legend(loc="lower right", ncols=min(len(spec.axes), 6), fontsize=9, title="q (dashed: ref)")
-    return _finish(fig, [ax], spec, "positions q and references", path)
+    ax.set_ylabel("task coordinate h(q) [task units]" if task else "position [rad]")
+    ax.legend(loc="lower right", ncols=min(len(spec.axes), 6), fontsize=9,
+              title="h(q) (dashed: h_ref)" if task else "q (dashed: ref)")
+    return _finish(fig, [ax], spec, "task coordinates and references" if task else "positions q and references",
+                   path)
 
 
 def plot_all(spec: Spec, result: SimResult, out_dir: str | Path) -> list[Path]:

@@ -129,7 +129,7 @@ def test_the_issues_builds_are_covered():
 
 
 @pytest.mark.parametrize("name,spec_path", BUILDS, ids=[b[0] for b in BUILDS])
-def test_fuzz_step(name, spec_path, tmp_path):
+def test_fuzz_step(name, spec_path, tmp_path, figure):
     build_dir = ROOT / "generated" / name
     spec = _spec(spec_path)
     limits = _limits(spec)
@@ -137,7 +137,7 @@ def test_fuzz_step(name, spec_path, tmp_path):
     compile_driver(build_dir, name, exe)
     proc, summary = run_driver(exe, limits, seed=build_seed(name))
     closing = proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
-    print(f"\n[{name}] seed={build_seed(name)} limits={limits} {closing}\n[{name}] {json.dumps(summary)}")
+    figure(f"\n[{name}] seed={build_seed(name)} limits={limits} {closing}\n[{name}] {json.dumps(summary)}")
     assert not _sanitizer_report(proc.stderr), proc.stderr[-6000:]
     assert proc.returncode == 0, (proc.stdout[-6000:] + proc.stderr[-3000:])
     assert summary is not None and summary["failed_calls"] == 0 and summary["failed_checks"] == 0
@@ -181,7 +181,7 @@ MUTANTS = {
 
 
 @pytest.mark.parametrize("mutant", sorted(MUTANTS))
-def test_fuzzer_catches_broken_controller(mutant, tmp_path):
+def test_fuzzer_catches_broken_controller(mutant, tmp_path, figure):
     pattern, replacement, expected = MUTANTS[mutant]
     src = ROOT / "generated" / "gantry2"
     text, count = re.subn(pattern, replacement, (src / "gantry2.c").read_text())
@@ -194,7 +194,7 @@ def test_fuzzer_catches_broken_controller(mutant, tmp_path):
     assert proc.returncode != 0
     found = re.search(expected, proc.stdout + proc.stderr)
     assert found, (proc.stdout[-3000:] + proc.stderr[-3000:])
-    print(f"\n[{mutant}] caught: {found.group(0)}")
+    figure(f"\n[{mutant}] caught: {found.group(0)}")
 
 
 # A NaN computed inside the step (0 * inf on an axis whose tracking is off, inf - inf) used to reach
@@ -217,13 +217,13 @@ def test_the_probe_sees_the_saturating_builds():
 
 
 @pytest.mark.parametrize("name,spec_path", [pytest.param(n, p, id=n) for n, p in PROBED])
-def test_no_nan_is_masked_by_saturation(name, spec_path, tmp_path):
+def test_no_nan_is_masked_by_saturation(name, spec_path, tmp_path, figure):
     build_dir = ROOT / "generated" / name
     limits = _limits(_spec(spec_path))
     exe = tmp_path / f"fuzz_probe_{name}"
     compile_driver(build_dir, name, exe, nan_probe=True)
     proc, summary = run_driver(exe, limits, calls=PROBE_CALLS, seed=build_seed(name))
-    print(f"\n[{name}] nan probe: masked_nan={summary and summary['masked_nan']} of {summary and summary['ok']} ok")
+    figure(f"\n[{name}] nan probe: masked_nan={summary and summary['masked_nan']} of {summary and summary['ok']} ok")
     assert not _sanitizer_report(proc.stderr), proc.stderr[-6000:]
     assert summary is not None and summary["nan_probe"] is True
     assert summary["masked_nan"] == 0, "\n".join(proc.stdout.splitlines()[:12])

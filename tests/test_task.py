@@ -104,7 +104,7 @@ def test_step_returns_status_2_outside_the_domain_with_zero_torque_and_untouched
     assert ctl.step(q, np.zeros(2), ref, np.zeros(2))[0] == 0          # and it resumes inside
 
 
-def test_independent_client_tracks_the_end_effector_circle(tmp_path, compiler):
+def test_independent_client_tracks_the_end_effector_circle(tmp_path, compiler, figure):
     spec = ROOT / "tests" / "client" / "specs" / "client_arm.yaml"
     r = subprocess.run([sys.executable, "-m", "syncgen.cli", "build", str(spec), "-o", str(tmp_path)],
                        capture_output=True, text=True)
@@ -117,7 +117,16 @@ def test_independent_client_tracks_the_end_effector_circle(tmp_path, compiler):
                    check=True)
     run = subprocess.run([str(exe), "4.0", "2.0", "1e-4"], capture_output=True, text=True, timeout=60)
     figures = json.loads(run.stdout)
-    print(f"\n[{compiler}] end-effector circle: {figures}")
+    figure(f"\n[{compiler}] end-effector circle: {figures}")
     assert figures["failures"] == 0
     assert figures["worst_task_error"] < 1e-4            # m, after the 2 s transient
     assert run.returncode == 0
+
+
+def test_task_plots_show_task_coordinates(tmp_path):
+    from syncgen.plots import plot_all
+    spec = syncgen.load_spec(ARM)
+    paths = plot_all(spec, syncgen.simulate(spec), tmp_path)
+    assert [p.name for p in paths] == ["arm2_circle_errors.png", "arm2_circle_torques.png", "arm2_circle_sync.png",
+                                       "arm2_circle_positions.png"]
+    assert all(p.read_bytes().startswith(b"\x89PNG") and p.stat().st_size > 10_000 for p in paths)

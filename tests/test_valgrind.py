@@ -36,7 +36,7 @@ def _tool(name: str) -> str:
 
 
 @pytest.mark.parametrize("name", BUILDS)
-def test_simulation_is_clean_under_valgrind(name, tmp_path):
+def test_simulation_is_clean_under_valgrind(name, tmp_path, figure):
     src = ROOT / "generated" / name
     exe = tmp_path / f"{name}_sim"
     cmd = [_tool("gcc"), "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-O1", "-g", f"-I{src}",
@@ -55,7 +55,7 @@ def test_simulation_is_clean_under_valgrind(name, tmp_path):
                           timeout=600)
     t_valgrind = time.monotonic() - t0
     summary = next((line for line in proc.stderr.splitlines() if "ERROR SUMMARY" in line), "")
-    print(f"\n[{name}] native {t_native:.2f} s, valgrind {t_valgrind:.2f} s: {summary.split('== ', 1)[-1]}")
+    figure(f"\n[{name}] native {t_native:.2f} s, valgrind {t_valgrind:.2f} s: {summary.split('== ', 1)[-1]}")
     assert proc.returncode == 0, proc.stderr[-6000:]
     assert re.search(r"ERROR SUMMARY: 0 errors from 0 contexts", proc.stderr), proc.stderr[-6000:]
     assert "All heap blocks were freed" in proc.stderr or "definitely lost: 0 bytes" in proc.stderr

@@ -72,7 +72,7 @@ def test_coupled_control_as_printed_has_n_neutral_modes_and_the_default_has_none
     assert not c_default.neutral and c_default.stable
 
 
-def test_neutral_free_coupled_control_improves_the_response_to_the_axis_loss():
+def test_neutral_free_coupled_control_improves_the_response_to_the_axis_loss(figure):
     """Before (as printed) and after (neutral_free): the loss of axis 0 at 2.51 s."""
     paper = syncgen.simulate(spec_of("paper4_coupled_control",
                                      lambda s: s.replace("lambda: 0.8}", "lambda: 0.8, formulation: paper}")))
@@ -81,7 +81,7 @@ def test_neutral_free_coupled_control_improves_the_response_to_the_axis_loss():
     peak_fixed = max(a.peak_error for a in fixed.metrics.axes)
     rec_paper = max(a.recovery_time for a in paper.metrics.axes)
     rec_fixed = max(a.recovery_time for a in fixed.metrics.axes)
-    print(f"axis-0 loss: peak error {peak_paper:.3g} -> {peak_fixed:.3g} rad, "
+    figure(f"axis-0 loss: peak error {peak_paper:.3g} -> {peak_fixed:.3g} rad, "
           f"recovery {rec_paper:.3g} -> {rec_fixed:.3g} s")
     assert peak_fixed < 0.01 * peak_paper
     assert rec_fixed < 0.1 * rec_paper
