@@ -220,6 +220,11 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         h = taskspace.build(spec, q)
         J = ca.jacobian(h, q)
         task_check = taskspace.check_domain(spec, q, J, COND_HARD[spec.real], grid=check_domain)
+        for ax, (lo, hi), q0 in zip(spec.axes, spec.task.domain, spec.simulation.initial_position):
+            if not lo <= q0 <= hi:
+                raise SpecError(f"must lie inside task.domain: {ax.name} = {q0:g} is outside [{lo:g}, {hi:g}] "
+                                "(the simulated plant starts there)", path="simulation.initial_position",
+                                line=spec.line_of("simulation.initial_position"), source=spec.source)
         op_point = tuple(float(v) for v in taskspace.operating_point(spec))
         Jdq = ca.jacobian(J @ dq, q) @ dq                     # dJ/dt dq, by AD
         e, de = h - ref, J @ dq - dref

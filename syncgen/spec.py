@@ -6,6 +6,7 @@ and default of every key are documented in docs/spec.md; DESIGN.md's keys are a 
 
 from __future__ import annotations
 
+import dataclasses
 import difflib
 import enum
 import hashlib
@@ -381,6 +382,11 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
         raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
 
     simulation = _read_simulation(ctx, top.optional("simulation", {}), n, sample_time)
+    if task is not None and "initial_position" not in (top.optional("simulation", {}) or {}):
+        # task modes: by default the plant starts at the centre of the domain, where J is regular
+        centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
+        simulation = dataclasses.replace(simulation, initial_position=centre)
+
     acceptance = _read_acceptance(ctx, top.optional("acceptance", {}))
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
@@ -441,15 +447,15 @@ def _read_task(ctx: _Ctx, value, axes) -> Task:
                                                                            f"; axes: {', '.join(names)}"))
         if not isinstance(pair, list) or len(pair) != 2:
             raise ctx.error(path, f"must be a range [low, high], got {_kind(pair)}")
-        lo, hi = _number(ctx, pair[0], f"{path}[0]"), _number(ctx, pair[1], f"{path}[1]")
+        lo, hi = _number(ctx, pair[0], f"{path}[0]", param=True), _number(ctx, pair[1], f"{path}[1]", param=True)
         if not lo < hi:
             raise ctx.error(path, f"must be [low, high] with low < high, got [{lo:g}, {hi:g}]")
         domain[names.index(key)] = (lo, hi)
     if h is not None:
         missing = [name for name, (lo, hi) in zip(names, domain) if math.isinf(lo)]
         if missing:
-            raise ctx.error("task.domain", f"must bound every axis where J(q) is to be regular; missing: "
-                                           f"{', '.join(missing)}")
+            raise ctx.error(f"task.domain.{missing[0]}", f"is required: the domain must bound every axis where J(q) "
+                                                         f"is to be regular; missing: {', '.join(missing)}")
     return Task(h, matrix, tuple(constants), tuple(domain))
 
 

@@ -3,9 +3,10 @@
 J must be regular wherever the machine may be: `check_domain` evaluates it on a grid over the
 declared domain (about 20000 points) and rejects the spec if J is singular at a grid point or if
 det J changes sign between two neighbouring points (then, by continuity, J is singular between
-them). The generated step checks at run time that q is inside the domain and that J's
-regularity ratio |det J| / prod_k |J e_k| (1 for orthogonal columns, 0 when singular) is above
-half its smallest value on the grid; otherwise it returns status 2.
+them); a local search from the grid's worst points finds the singular points a grid steps over.
+The generated step checks at run time that q is inside the domain and that J's regularity ratio
+|det J| / (|J|_F / sqrt n)^n (1 for J = c I, 0 when singular) is above half its smallest value
+found on the domain; otherwise it returns status 2.
 """
 
 from __future__ import annotations
@@ -46,20 +47,53 @@ def build(spec: Spec, q: ca.SX) -> ca.SX:
 
 
 def regularity_ratio(J: ca.SX) -> ca.SX:
-    """|det J| / prod of J's column norms: scale-free, 1 for orthogonal columns, 0 when singular."""
-    norms = ca.DM.ones(1)
-    for k in range(J.shape[1]):
-        norms = norms * ca.sqrt(ca.sumsqr(J[:, k]))
-    return ca.fabs(ca.det(J)) / norms
+    """r = |det J| / (|J|_F / sqrt(n))^n: 1 for J = c I, 0 when singular, and within
+    1/cond^n <= r <= n^(n/2) / cond of the inverse condition number (so r -> 0 iff cond -> inf)."""
+    n = J.shape[0]
+    scale = ca.sqrt(ca.sumsqr(J) / n)
+    return ca.fabs(ca.det(J)) / scale ** n
+
+
+def _ratio_numeric(Js: np.ndarray) -> np.ndarray:
+    n = Js.shape[-1]
+    with np.errstate(all="ignore"):
+        scale = np.sqrt(np.sum(Js * Js, axis=(-2, -1)) / n)
+        return np.abs(np.linalg.det(Js)) / scale ** n
 
 
 def _error(spec: Spec, path: str, message: str) -> SpecError:
     return SpecError(message, path=path, line=spec.line_of(path), source=spec.source)
 
 
+def _refine(jfun: ca.Function, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, steps: int = 60) -> tuple:
+    """Pattern search for the smallest regularity ratio near q0 inside the box: it finds the
+    singular points a grid steps over (a tangency, det J = 3 q^2, or a point where h is not
+    differentiable), which a sign test of det J cannot see."""
+    def r(q):
+        J = np.array(jfun(q))
+        return float(_ratio_numeric(J[None])[0]) if np.all(np.isfinite(J)) else 0.0
+    best, value = q0.copy(), r(q0)
+    step = (hi - lo) / 8
+    for _ in range(steps):
+        moved = False
+        for k in range(len(q0)):
+            for sign in (1.0, -1.0):
+                trial = best.copy()
+                trial[k] = min(hi[k], max(lo[k], trial[k] + sign * step[k]))
+                v = r(trial)
+                if v < value:
+                    best, value, moved = trial, v, True
+        if not moved:
+            step = step / 2
+        if value == 0.0 or np.all(step < 1e-12 * np.maximum(1.0, np.abs(best))):
+            break
+    return best, value
+
+
 def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool = True) -> TaskCheck:
-    """Evaluate J on a grid over the domain; raise SpecError at a singular configuration.
-    grid=False (a design variant of an already checked spec) evaluates J at the domain's centre only."""
+    """Evaluate J on a grid over the domain and refine around its worst points; raise SpecError at a
+    singular configuration. grid=False (a design variant of an already checked spec) evaluates J at
+    the domain's centre only."""
     n = spec.n
     task = spec.task
     names = [ax.name for ax in spec.axes]
@@ -76,17 +110,23 @@ def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool =
         return TaskCheck(cond, tuple([0.0] * n), 0.0, 1, True)
     per_axis = max(3, int(GRID_POINTS ** (1.0 / n))) if grid else 1
     axes = [np.linspace(lo, hi, per_axis) if grid else np.array([(lo + hi) / 2]) for lo, hi in task.domain]
-    grid = np.array(list(itertools.product(*axes))).T              # (n, N)
-    N = grid.shape[1]
-    Js = np.array(jfun.map(N)(grid)).reshape(n, N, n).transpose(1, 0, 2)   # (N, n, n): Js[i] = J(grid[:, i])
+    points = np.array(list(itertools.product(*axes))).T              # (n, N)
+    N = points.shape[1]
+    with np.errstate(all="ignore"):
+        Js = np.array(jfun.map(N)(points)).reshape(n, N, n).transpose(1, 0, 2)   # Js[i] = J(points[:, i])
+    where = lambda q: ", ".join(f"{nm} = {v:.6g}" for nm, v in zip(names, q))  # noqa: E731
+    finite = np.all(np.isfinite(Js), axis=(1, 2))
+    if not np.all(finite):
+        i = int(np.flatnonzero(~finite)[0])
+        raise _error(spec, "task.domain", f"J(q) is not finite at {where(points[:, i])} (h is not differentiable "
+                                          "there); shrink the domain or change h")
     sv = np.linalg.svd(Js, compute_uv=False)                       # (N, n)
     with np.errstate(divide="ignore"):
         cond = np.where(sv[:, -1] > sv[:, 0] * n * np.finfo(float).eps, sv[:, 0] / sv[:, -1], np.inf)
-    where = lambda i: ", ".join(f"{nm} = {grid[k, i]:.6g}" for k, nm in enumerate(names))  # noqa: E731
     worst = int(np.argmax(cond))
     if not np.isfinite(cond[worst]) or cond[worst] > hard_limit:
-        raise _error(spec, "task.domain", f"J(q) is singular in the domain at {where(worst)} (condition number "
-                                          f"{cond[worst]:.3g}); shrink the domain or change h")
+        raise _error(spec, "task.domain", f"J(q) is singular in the domain at {where(points[:, worst])} (condition "
+                                          f"number {cond[worst]:.3g}); shrink the domain or change h")
     det = np.linalg.det(Js).reshape([per_axis] * n)
     for k in range(n):
         a, b = np.take(det, range(per_axis - 1), axis=k), np.take(det, range(1, per_axis), axis=k)
@@ -99,9 +139,19 @@ def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool =
             mid = ", ".join(f"{nm} = {(x + y) / 2:.6g}" for nm, x, y in zip(names, lo, hi))
             raise _error(spec, "task.domain", f"J(q) is singular in the domain: det J changes sign between grid "
                                               f"points, near {mid}; shrink the domain or change h")
-    norms = np.linalg.norm(Js, axis=1)                              # column norms, (N, n)
-    ratio = np.abs(np.linalg.det(Js)) / np.prod(norms, axis=1)
-    return TaskCheck(float(cond[worst]), tuple(float(v) for v in grid[:, worst]), 0.5 * float(np.min(ratio)), N,
+    ratio = _ratio_numeric(Js)
+    if grid:
+        lo_b = np.array([d[0] for d in task.domain])
+        hi_b = np.array([d[1] for d in task.domain])
+        limit = n ** (n / 2) / hard_limit        # r below this: cond above the hard limit
+        for i in np.argsort(ratio)[:5]:
+            q_min, r_min = _refine(jfun, points[:, i].astype(float), lo_b, hi_b)
+            if not r_min > limit:
+                raise _error(spec, "task.domain", f"J(q) is singular in the domain near {where(q_min)} (found "
+                                                  f"between grid points: regularity {r_min:.3g}); shrink the "
+                                                  "domain or change h")
+            ratio = np.append(ratio, r_min)
+    return TaskCheck(float(cond[worst]), tuple(float(v) for v in points[:, worst]), 0.5 * float(np.min(ratio)), N,
                      False)
 
 

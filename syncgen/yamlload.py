@@ -166,7 +166,12 @@ def load_yaml(data: bytes, source: str = "") -> tuple[object, dict[str, int]]:
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         line = mark.line + 1 if mark else None
-        raise SpecError(f"YAML syntax error: {exc.problem or exc.context}", line=line, source=source) from None
+        message = f"YAML syntax error: {exc.problem or exc.context}"
+        if exc.context and "flow" in exc.context and exc.context_mark and exc.context_mark.line + 1 != line:
+            # an unclosed [ or {: the line to fix is where it opened, not where the parser gave up
+            message += f" ({exc.context} that opened on line {exc.context_mark.line + 1})"
+            line = exc.context_mark.line + 1
+        raise SpecError(message, line=line, source=source) from None
     except yaml.YAMLError as exc:
         raise SpecError(f"YAML error: {exc}", source=source) from None
     if not documents:

@@ -81,7 +81,8 @@ def built(request, tmp_path_factory) -> dict[str, Result]:
     """`syncgen build CASE -o DIR` of every selected case, one subprocess each, run side by side."""
     root = tmp_path_factory.mktemp("bad_spec_builds")
     selected = [item.callspec.params["case"] for item in request.session.items
-                if hasattr(item, "callspec") and "case" in item.callspec.params]
+                if hasattr(item, "callspec") and "case" in item.callspec.params
+                and item.module is request.module]         # this file's cases only
 
     def one(case: Path) -> tuple[str, Result]:
         return case.name, run_cli("build", str(case), out=root / case.stem)

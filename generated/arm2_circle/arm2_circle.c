@@ -17,8 +17,8 @@
 #error "arm2_circle.h and arm2_circle.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (144 arithmetic
- * operations, 25 other operations). Reads the state x, the started flags, the enabled
+/* The control law, straight-line code generated from the CasADi design (145 arithmetic
+ * operations, 23 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
  * and infinity to finite values, so the wrapper tests chk for finiteness too.
@@ -207,14 +207,13 @@ static void arm2_circle__law(const arm2_circle_real x[ARM2_CIRCLE_N_STATES],
     const arm2_circle_real v159 = v14 * v14;
     const arm2_circle_real v160 = v9 * v9;
     const arm2_circle_real v161 = v159 + v160;
-    const arm2_circle_real v162 = sqrt(v161);
-    const arm2_circle_real v163 = v5 * v5;
+    const arm2_circle_real v162 = v5 * v5;
+    const arm2_circle_real v163 = v161 + v162;
     const arm2_circle_real v164 = v2 * v2;
     const arm2_circle_real v165 = v163 + v164;
-    const arm2_circle_real v166 = sqrt(v165);
-    const arm2_circle_real v167 = v162 * v166;
-    const arm2_circle_real v168 = v158 / v167;
-    gate[1] = v168;
+    const arm2_circle_real v166 = v165 / 2.0;
+    const arm2_circle_real v167 = v158 / v166;
+    gate[1] = v167;
 }
 
 /* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */

@@ -34,11 +34,11 @@
 #define ARM2_CIRCLE_NOT_FINITE 1   /* an input or a result was NaN or infinite: zero torque, state untouched */
 #define ARM2_CIRCLE_OUTSIDE_DOMAIN 2   /* q outside the domain or J(q) near-singular: zero torque, state untouched */
 /* Task domain (where J(q) was verified regular) and the run-time regularity threshold on
- * |det J| / prod_k |J e_k| (half its smallest value on the verified domain).
+ * |det J| / (|J|_F / sqrt n)^n (half its smallest value on the verified domain).
  *   q1 in [-1.5, 1.5] rad
  *   q2 in [0.20000000000000001, 2.7999999999999998] rad
  */
-#define ARM2_CIRCLE_REGULARITY_MIN 0.05445232576318758
+#define ARM2_CIRCLE_REGULARITY_MIN 0.041159637463144404
 
 #ifdef __cplusplus
 extern "C" {

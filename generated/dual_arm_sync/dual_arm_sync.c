@@ -17,8 +17,8 @@
 #error "dual_arm_sync.h and dual_arm_sync.c come from different syncgen generations: regenerate both"
 #endif
 
-/* The control law, straight-line code generated from the CasADi design (490 arithmetic
- * operations, 53 other operations). Reads the state x, the started flags, the enabled
+/* The control law, straight-line code generated from the CasADi design (492 arithmetic
+ * operations, 49 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
  * and infinity to finite values, so the wrapper tests chk for finiteness too.
@@ -577,24 +577,22 @@ static void dual_arm_sync__law(const dual_arm_sync_real x[DUAL_ARM_SYNC_N_STATES
     const dual_arm_sync_real v523 = v12 * v12;
     const dual_arm_sync_real v524 = v5 * v5;
     const dual_arm_sync_real v525 = v523 + v524;
-    const dual_arm_sync_real v526 = sqrt(v525);
-    const dual_arm_sync_real v527 = v111 * v111;
+    const dual_arm_sync_real v526 = v111 * v111;
+    const dual_arm_sync_real v527 = v525 + v526;
     const dual_arm_sync_real v528 = v38 * v38;
     const dual_arm_sync_real v529 = v527 + v528;
-    const dual_arm_sync_real v530 = sqrt(v529);
-    const dual_arm_sync_real v531 = v526 * v530;
-    const dual_arm_sync_real v532 = v118 * v118;
-    const dual_arm_sync_real v533 = v46 * v46;
-    const dual_arm_sync_real v534 = v532 + v533;
-    const dual_arm_sync_real v535 = sqrt(v534);
-    const dual_arm_sync_real v536 = v531 * v535;
-    const dual_arm_sync_real v537 = v120 * v120;
-    const dual_arm_sync_real v538 = v48 * v48;
-    const dual_arm_sync_real v539 = v537 + v538;
-    const dual_arm_sync_real v540 = sqrt(v539);
-    const dual_arm_sync_real v541 = v536 * v540;
-    const dual_arm_sync_real v542 = v522 / v541;
-    gate[1] = v542;
+    const dual_arm_sync_real v530 = v118 * v118;
+    const dual_arm_sync_real v531 = v529 + v530;
+    const dual_arm_sync_real v532 = v46 * v46;
+    const dual_arm_sync_real v533 = v531 + v532;
+    const dual_arm_sync_real v534 = v120 * v120;
+    const dual_arm_sync_real v535 = v533 + v534;
+    const dual_arm_sync_real v536 = v48 * v48;
+    const dual_arm_sync_real v537 = v535 + v536;
+    const dual_arm_sync_real v538 = v537 / 4.0;
+    const dual_arm_sync_real v539 = v538 * v538;
+    const dual_arm_sync_real v540 = v522 / v539;
+    gate[1] = v540;
 }
 
 /* Number of non-finite values among v[0..count-1]. Visits every element (one exit point). */

@@ -34,13 +34,13 @@
 #define DUAL_ARM_SYNC_NOT_FINITE 1   /* an input or a result was NaN or infinite: zero torque, state untouched */
 #define DUAL_ARM_SYNC_OUTSIDE_DOMAIN 2   /* q outside the domain or J(q) near-singular: zero torque, state untouched */
 /* Task domain (where J(q) was verified regular) and the run-time regularity threshold on
- * |det J| / prod_k |J e_k| (half its smallest value on the verified domain).
+ * |det J| / (|J|_F / sqrt n)^n (half its smallest value on the verified domain).
  *   a1 in [-0.5, 1.5] rad
  *   a2 in [0.20000000000000001, 2.7999999999999998] rad
  *   b1 in [1, 3] rad
  *   b2 in [-2.7999999999999998, -0.20000000000000001] rad
  */
-#define DUAL_ARM_SYNC_REGULARITY_MIN 0.005930111562040614
+#define DUAL_ARM_SYNC_REGULARITY_MIN 0.0033882315121949655
 
 #ifdef __cplusplus
 extern "C" {

@@ -34,7 +34,7 @@
 #define GANTRY2_TASK_NOT_FINITE 1   /* an input or a result was NaN or infinite: zero torque, state untouched */
 #define GANTRY2_TASK_OUTSIDE_DOMAIN 2   /* q outside the domain or J(q) near-singular: zero torque, state untouched */
 /* Task domain (where J(q) was verified regular) and the run-time regularity threshold on
- * |det J| / prod_k |J e_k| (half its smallest value on the verified domain).
+ * |det J| / (|J|_F / sqrt n)^n (half its smallest value on the verified domain).
  *   (no bounds declared)
  */
 #define GANTRY2_TASK_REGULARITY_MIN 0.0

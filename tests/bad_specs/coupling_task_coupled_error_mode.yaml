@@ -1,4 +1,4 @@
-# expect: task.domain: must bound every axis where J(q) is to be regular; missing: q2
+# expect: task.domain.q2: is required: the domain must bound every axis where J(q) is to be regular; missing: q2
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4

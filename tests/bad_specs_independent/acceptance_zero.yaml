@@ -1,0 +1,15 @@
+# path: acceptance.settling_time_max @ 15
+# criteria must be > 0
+syncgen: 1
+name: bad_acc
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3, torque_limit: 2}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 2}
+disturbance_observer: {gain: 2000}
+coupling: {mode: tracking}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000
+acceptance: {settling_time_max: 0, steady_state_error_max: 1.0e-4}

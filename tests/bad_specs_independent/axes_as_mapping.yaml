@@ -1,0 +1,12 @@
+# path: axes @ 6
+# axes written as a mapping keyed by name
+syncgen: 1
+name: bad_axes
+sample_time: 1.0e-4
+axes: {q1: {inertia: 1.0e-3}, q2: {inertia: 1.0e-3}}
+disturbance_observer: {gain: 2000}
+coupling: {mode: tracking}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000

@@ -1,0 +1,14 @@
+# path: axes[0] @ 7
+# values of name and inertia swapped
+syncgen: 1
+name: bad_axes
+sample_time: 1.0e-4
+axes:
+  - {name: 1.0e-3, inertia: q1}
+  - {name: q2, inertia: 1.0e-3}
+disturbance_observer: {gain: 2000}
+coupling: {mode: tracking}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000

@@ -1,0 +1,15 @@
+# path: control.sync.observer_gains @ 15
+# a misspelt key inside control.sync
+syncgen: 1
+name: bad_mode
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3, torque_limit: 2}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 2}
+disturbance_observer: {gain: 2000}
+coupling: {mode: coupled_control, matrix: hadamard, lambda: 0.8}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000
+  sync: {C: [60, 200], observer_gains: 2000}

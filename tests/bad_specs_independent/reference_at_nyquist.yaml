@@ -1,0 +1,16 @@
+# path: simulation.reference.frequency @ 16
+# f = 1/(2 Ts) exactly: must be below
+syncgen: 1
+name: bad_sim
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3, torque_limit: 2}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 2}
+disturbance_observer: {gain: 2000}
+coupling: {mode: tracking}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000
+simulation:
+  reference: {type: sine, amplitude: [1, 1], frequency: 5000}

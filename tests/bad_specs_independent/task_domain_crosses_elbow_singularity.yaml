@@ -1,0 +1,20 @@
+# path: task.domain @ 14
+# elbow range through q2 = 0 where det J = l1 l2 sin q2 changes sign
+syncgen: 1
+name: bad_task
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3, torque_limit: 2}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 2}
+disturbance_observer: {gain: 2000}
+coupling: {mode: task}
+task:
+  h: ["l1*cos(q1) + l2*cos(q1 + q2)", "l1*sin(q1) + l2*sin(q1 + q2)"]
+  constants: {l1: 0.3, l2: 0.25}
+  domain: {q1: [-1.5, 1.5], q2: [-0.4, 2.8]}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000
+simulation:
+  initial_position: [0.2, 1.4]

@@ -1,0 +1,3 @@
+# path: - @ -
+# holds no YAML document
+# nothing here
