@@ -32,6 +32,7 @@ class TaskCheck:
     regularity_min: float          # run-time threshold on the regularity ratio (0: J is constant)
     grid_points: int
     linear: bool                   # h = matrix q
+    proof: str = ""                # what was proved symbolically about det J, if anything
 
 
 def build(spec: Spec, q: ca.SX) -> ca.SX:
@@ -140,6 +141,13 @@ def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool =
             raise _error(spec, "task.domain", f"J(q) is singular in the domain: det J changes sign between grid "
                                               f"points, near {mid}; shrink the domain or change h")
     ratio = _ratio_numeric(Js)
+    proof = ""
+    det_sx = ca.simplify(ca.det(J))
+    if det_sx.is_constant():
+        value = float(ca.evalf(det_sx))
+        if value == 0.0:
+            raise _error(spec, "task.h", "det J(q) is identically zero: h is singular everywhere")
+        proof = f"det J = {value:.6g} for every q (proved symbolically)"
     if grid:
         lo_b = np.array([d[0] for d in task.domain])
         hi_b = np.array([d[1] for d in task.domain])
@@ -152,7 +160,7 @@ def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool =
                                                   "domain or change h")
             ratio = np.append(ratio, r_min)
     return TaskCheck(float(cond[worst]), tuple(float(v) for v in points[:, worst]), 0.5 * float(np.min(ratio)), N,
-                     False)
+                     False, proof)
 
 
 def operating_point(spec: Spec) -> np.ndarray:

@@ -81,6 +81,7 @@ def _static(d: Design) -> list[Check]:
         where = ", ".join(f"{ax.name} = {v:.4g}" for ax, v in zip(spec.axes, tc.worst_at))
         detail = ("J = task.matrix is constant" if tc.linear else
                   f"worst of {tc.grid_points} grid points over the domain, at {where}; det J keeps one sign; "
+                  + (f"{tc.proof}; " if tc.proof else "") +
                   f"run-time threshold on |det J| / (|J|_F / sqrt n)^n: {tc.regularity_min:.3g}")
         out.append(Check("conditioning.J", tc.worst_cond, f"<= {COND_WARN:g}", tc.worst_cond <= COND_WARN,
                          "task.matrix" if tc.linear else "task.domain", detail))

@@ -130,3 +130,22 @@ def test_task_plots_show_task_coordinates(tmp_path):
     assert [p.name for p in paths] == ["arm2_circle_errors.png", "arm2_circle_torques.png", "arm2_circle_sync.png",
                                        "arm2_circle_positions.png"]
     assert all(p.read_bytes().startswith(b"\x89PNG") and p.stat().st_size > 10_000 for p in paths)
+
+
+def test_constant_det_is_proved_symbolically():
+    text = ARM.read_text().replace('h: ["l1*cos(q1) + l2*cos(q1 + q2)", "l1*sin(q1) + l2*sin(q1 + q2)"]',
+                                   'h: ["q1 + l1*sin(q2)", "q2"]')
+    d = syncgen.design(syncgen.loads_spec(text))
+    assert d.task_check.proof == "det J = 1 for every q (proved symbolically)"
+    assert syncgen.design(syncgen.load_spec(ARM)).task_check.proof == ""      # l1 l2 sin(q2): not constant
+
+
+def test_tangent_singularity_between_grid_points_is_found():
+    """det J = 3 q2^2 never changes sign, and the grid steps over q2 = 0: the local search finds it."""
+    text = ARM.read_text().replace('h: ["l1*cos(q1) + l2*cos(q1 + q2)", "l1*sin(q1) + l2*sin(q1 + q2)"]',
+                                   'h: ["q1", "q2^3"]').replace("q2: [0.2, 2.8]", "q2: [-0.7, 1.3137]") \
+        .replace("initial_position: [0.2, 1.4]", "initial_position: [0.2, 0.5]")
+    with pytest.raises(syncgen.SpecError, match=r"singular in the domain near .*q2 = -?[0-9.e-]+") as err:
+        syncgen.design(syncgen.loads_spec(text))
+    q2 = float(err.value.message.split("q2 = ")[1].split(" ")[0])
+    assert abs(q2) < 1e-3
