@@ -2,6 +2,8 @@
 
 Every check names the YAML path (and line) of the value it rejects. The meaning, units, range
 and default of every key are documented in docs/spec.md; DESIGN.md's keys are a contract.
+A spec is checked against the published JSON Schema (schema.py, `syncgen schema`) first, then read
+and checked for its semantics here; both report YAML paths.
 """
 
 from __future__ import annotations
@@ -339,7 +341,39 @@ def loads(data: bytes | str, source: str = "<spec>") -> Spec:
         data = data.encode("utf-8")
     tree, lines = load_yaml(data, source)
     ctx = _Ctx(lines, source)
-    return _read_spec(ctx, tree, hashlib.sha256(data).hexdigest())
+    sha = hashlib.sha256(data).hexdigest()
+    problem = schema_problem(tree)
+    if problem is not None:
+        # The published schema refuses the spec. The semantic reader refuses it too in practice,
+        # with a message that names the allowed values (and suggests a key for a typo): use its
+        # words, and the schema's own only where the reader would have accepted the spec.
+        _read_spec(ctx, tree, sha)
+        raise ctx.error(*problem)
+    return _read_spec(ctx, tree, sha)
+
+
+def _without_nulls(value):
+    """A null value means the key is absent (the reader's rule), so the schema does not see it."""
+    if isinstance(value, dict):
+        return {k: _without_nulls(v) for k, v in value.items() if v is not None}
+    if isinstance(value, list):
+        return [_without_nulls(v) for v in value]
+    return value
+
+
+def schema_problem(tree) -> tuple[str, str] | None:
+    """The first place where `tree` breaks the published JSON Schema, as (YAML path, message)."""
+    import jsonschema
+
+    from .schema import SCHEMA
+    # the first error, not the best of all: a 1 MiB list of axes fails `maxItems` before its items are read
+    error = next(iter(jsonschema.Draft202012Validator(SCHEMA).iter_errors(_without_nulls(tree))), None)
+    if error is None:
+        return None
+    path = ""
+    for part in error.absolute_path:
+        path = f"{path}[{part}]" if isinstance(part, int) else (f"{path}.{part}" if path else str(part))
+    return path or "(document)", f"does not match the spec schema: {error.message}"
 
 
 def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:

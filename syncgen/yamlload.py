@@ -9,6 +9,7 @@ scalars together with a map from YAML path (`axes[2].inertia`) to line number.
 
 from __future__ import annotations
 
+import bisect
 import re
 
 import yaml
@@ -134,9 +135,16 @@ def load_yaml(data: bytes, source: str = "") -> tuple[object, dict[str, int]]:
         top.key = None
         return child
 
+    # Line numbers as editors and grep -n count them: only "\n" ends a line (PyYAML's marks also
+    # count U+2028, U+2029 and U+0085, as YAML 1.1 does).
+    breaks = [i for i, ch in enumerate(text) if ch == "\n"]
+
+    def line_of(mark) -> int:
+        return bisect.bisect_left(breaks, mark.index) + 1
+
     try:
         for event in yaml.parse(text, Loader=_Parser):
-            line = event.start_mark.line + 1
+            line = line_of(event.start_mark)
             if isinstance(event, yaml.DocumentStartEvent):
                 documents += 1
                 if documents > 1:
@@ -165,12 +173,12 @@ def load_yaml(data: bytes, source: str = "") -> tuple[object, dict[str, int]]:
             stack.append(_Frame(value, place(value, line)))
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark else None
+        line = line_of(mark) if mark else None
         message = f"YAML syntax error: {exc.problem or exc.context}"
-        if exc.context and "flow" in exc.context and exc.context_mark and exc.context_mark.line + 1 != line:
+        if exc.context and "flow" in exc.context and exc.context_mark and line_of(exc.context_mark) != line:
             # an unclosed [ or {: the line to fix is where it opened, not where the parser gave up
-            message += f" ({exc.context} that opened on line {exc.context_mark.line + 1})"
-            line = exc.context_mark.line + 1
+            message += f" ({exc.context} that opened on line {line_of(exc.context_mark)})"
+            line = line_of(exc.context_mark)
         raise SpecError(message, line=line, source=source) from None
     except yaml.YAMLError as exc:
         raise SpecError(f"YAML error: {exc}", source=source) from None

@@ -38,15 +38,12 @@ PWNED = Path("/tmp/syncgen_qa_pwned")      # what the injection cases would crea
 TIMEOUT = 120
 
 # Defects found by this corpus: the case stays as it is, the mark says what is wrong.
-KNOWN_DEFECTS = {
-    "enc_line_separator_in_description":
-        "line numbers count U+2028 (and U+0085) as line breaks, as YAML 1.1 does: an error after a "
-        "description containing one is reported one line too late (10 instead of 9)",
-}
+KNOWN_DEFECTS: dict[str, str] = {}
 # Fixed since this corpus found them (the cases now pass as they were written): a NaN Jacobian on the
 # domain (traceback), a numpy warning on stderr, float domain bounds beyond FLT_MAX, tangent and
 # non-differentiable singularities the grid stepped over, initial_position outside the domain, the
-# path of a missing domain entry, and the line of an unclosed flow collection.
+# path of a missing domain entry, the line of an unclosed flow collection, and lines counted with
+# U+2028 as a line break.
 
 # Cases also run through `syncgen verify --json`.
 VERIFY_JSON = [
