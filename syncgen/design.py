@@ -135,11 +135,15 @@ def _psi(law, sigma: ca.SX, k: int) -> ca.SX:
 class _LoopSX:
     """One generalized-error loop: sigma, the equivalent-control estimate and the law's output."""
 
-    def __init__(self, loop: Loop, ez, dez, xi, started, ts: float):
-        n = ez.shape[0]
+    def __init__(self, loop: Loop, M: np.ndarray, e, de, xi, started, ts: float):
+        """The loop on e_z = M e: sigma = C M e + M de, or M (c e + de) with one product when C = c I."""
+        n = e.shape[0]
         self.g = np.array([injection_gain(l, ts) for l in loop.observer_gain])
         self.ts = ts
-        self.sigma = ca.diag(ca.DM(loop.C)) @ ez + dez
+        if all(c == loop.C[0] for c in loop.C):
+            self.sigma = structure.apply(M, loop.C[0] * e + de)
+        else:
+            self.sigma = ca.diag(ca.DM(loop.C)) @ structure.apply(M, e) + structure.apply(M, de)
         g_sigma = ca.DM(self.g) * self.sigma
         self.fhat = ca.vertcat(*[ca.if_else(started[k], xi[k] - g_sigma[k], 0) for k in range(n)])
         self.xi = self.fhat + g_sigma
@@ -257,12 +261,12 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         return ca.vertcat(*[tau[k] if limits[k] is None else ca.fmin(ca.fmax(tau[k], -limits[k]), limits[k])
                             for k in range(n)])
 
-    main = _LoopSX(spec.control, structure.apply(G, e), structure.apply(G, de), part(x, main_name), part(started, main_name), ts)
+    main = _LoopSX(spec.control, G, e, de, part(x, main_name), part(started, main_name), ts)
     gains[main_name] = list(main.g)
     if mode is Mode.COUPLED_CONTROL:
         lam = spec.coupling.lam
         Tinv = np.linalg.inv(T)
-        sync = _LoopSX(spec.sync, structure.apply(T, e), structure.apply(T, de), part(x, "sync"), part(started, "sync"), ts)
+        sync = _LoopSX(spec.sync, T, e, de, part(x, "sync"), part(started, "sync"), ts)
         gains["sync"] = list(sync.g)
         sync_acc = structure.apply(lam * Tinv, sync.f)                 # lambda T^-1 f_s, an acceleration
         tau = saturate(A * (en * main.f) + A * sync_acc + tauhat)
