@@ -48,9 +48,20 @@ _FUNC1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_SQRT: "sqrt", ca.OP_SIN: "si
           ca.OP_TANH: "tanh", ca.OP_LOG1P: "log1p", ca.OP_EXPM1: "expm1"}
 _FUNC2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_FMIN: "fmin", ca.OP_FMAX: "fmax",
           ca.OP_ATAN2: "atan2", ca.OP_COPYSIGN: "copysign", ca.OP_HYPOT: "hypot"}
+_BINARY_OPS = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL}
 _ARITH = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_INV}
 _COMMUTATIVE = {ca.OP_ADD, ca.OP_MUL, ca.OP_EQ, ca.OP_NE, ca.OP_AND, ca.OP_OR}   # exactly, in IEEE arithmetic
 _REUSED = ({ca.OP_DIV, ca.OP_INV} | set(_FUNC1) | set(_FUNC2)) - {ca.OP_FABS, ca.OP_FMIN, ca.OP_FMAX, ca.OP_COPYSIGN}
+
+
+# Operators whose result is not finite whenever one operand is not (whatever the other operand,
+# finite or not): inf + x is inf or NaN, inf * 0 is NaN, sqrt(-inf) is NaN, sin(inf) is NaN.
+# Division carries only its numerator (x / inf is 0), pow(x, c) only its base and only for a
+# constant c > 0 (pow(NaN, 0) is 1). exp, tanh, atan, fmin, fmax, comparisons and selections
+# can map a non-finite operand to a finite result.
+_CARRY_ALL = {ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_NEG, ca.OP_SQ, ca.OP_TWICE, ca.OP_FABS, ca.OP_SQRT,
+              ca.OP_LOG, ca.OP_LOG1P, ca.OP_SIN, ca.OP_COS, ca.OP_TAN, ca.OP_ASIN, ca.OP_ACOS, ca.OP_SINH,
+              ca.OP_COSH, ca.OP_ASSIGN}
 
 
 @dataclass(frozen=True)
@@ -59,11 +70,56 @@ class Kernel:
     body: str                 # C statements, indented by four spaces
     operations: int           # arithmetic operations executed (+ - * / and negation)
     calls: int                # math-library calls and comparisons
+    carried: tuple[str, ...] = ()   # inputs whose every element carries non-finiteness into `check`
+
+
+def carried_inputs(fun: ca.Function, output: int) -> list[list[bool]]:
+    """For each input element of `fun`: does a non-finite value there make output `output` non-finite?
+
+    True for element (i, k) when the value flows into some element of that output along a path of
+    operators that carry non-finiteness (`_CARRY_ALL`, a division's numerator, the base of a
+    positive constant power), whatever the other inputs are. The wrapper need not test such an
+    input for finiteness itself: testing the output catches it. A conservative analysis: False
+    means only that no such path was proved.
+    """
+    sets: dict[int, int] = {}                  # register -> bit set of the input elements it carries
+    offset = [0]
+    for i in range(fun.n_in()):
+        offset.append(offset[-1] + fun.nnz_in(i))
+    const: dict[int, float] = {}
+    reached = 0
+    for k in range(fun.n_instructions()):
+        op = fun.instruction_id(k)
+        out = fun.instruction_output(k)
+        arg = fun.instruction_input(k)
+        if op == ca.OP_INPUT:
+            sets[out[0]] = 1 << (offset[arg[0]] + arg[1])
+        elif op == ca.OP_CONST:
+            const[out[0]] = fun.instruction_constant(k)
+            sets[out[0]] = 0
+        elif op == ca.OP_OUTPUT:
+            if out[0] == output:
+                reached |= sets[arg[0]]
+        elif op in _CARRY_ALL:
+            carried = 0                        # registers are reused: read every operand first
+            for a in arg[:2] if op in _BINARY_OPS else arg[:1]:
+                carried |= sets[a]
+            sets[out[0]] = carried
+        elif op == ca.OP_DIV:
+            sets[out[0]] = sets[arg[0]]
+        elif op == ca.OP_CONSTPOW and const.get(arg[1], 0.0) > 0.0:
+            sets[out[0]] = sets[arg[0]]
+        else:
+            sets[out[0]] = 0
+    return [[bool(reached >> (offset[i] + k) & 1) for k in range(fun.nnz_in(i))] for i in range(fun.n_in())]
 
 
 def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, ctype: str,
-         prefix: str = "v") -> Kernel:
-    """Straight-line C for `fun`: input i is read as `inputs[i][k]`, output i written to `outputs[i][k]`."""
+         prefix: str = "v", check: str | None = None) -> Kernel:
+    """Straight-line C for `fun`: input i is read as `inputs[i][k]`, output i written to `outputs[i][k]`.
+
+    With `check` (an output's name), `Kernel.carried` names the inputs that `carried_inputs` proves
+    covered by a finiteness test of that output."""
     suffix = "f" if real == "float" else ""
     zero, one, two = (real_literal(v, real) for v in (0.0, 1.0, 2.0))
     regs: dict[int, str] = {}
@@ -137,4 +193,8 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         if key is not None:
             seen[key] = name
     body = "\n".join("    " + line for line in lines)
-    return Kernel(body=body, operations=ops, calls=calls)
+    carried = ()
+    if check is not None:
+        flags = carried_inputs(fun, outputs.index(check))
+        carried = tuple(name for name, f in zip(inputs, flags) if f and all(f))
+    return Kernel(body=body, operations=ops, calls=calls, carried=carried)

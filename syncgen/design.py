@@ -302,7 +302,7 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         outs.append(gate)
         out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
     law = ca.Function("law", args, outs, names, out_names)
-    kernel = cemit.emit(law, names, out_names, spec.real, ctype=f"{spec.name}_real") if emit_c else None
+    kernel = cemit.emit(law, names, out_names, spec.real, ctype=f"{spec.name}_real", check="chk") if emit_c else None
     return Design(spec=spec, T=T, S=S, Omega=Omega, G=G, G_inv=G_inv, regularity=tuple(regs),
                   omega_singular_scales=scales, blocks=tuple(blocks), n_states=nx,
                   reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,

@@ -115,3 +115,30 @@ def test_reenabling_restarts_the_tracking_observer_without_a_bump():
     state = ctl.get_state()
     tracking = next(b for b in d.blocks if b.name == "tracking")
     assert state["started"][tracking.offset] == 0 and state["started"][tracking.offset + 1] == 1
+
+
+@pytest.mark.parametrize("spec_path", SPECS, ids=lambda p: p.stem)
+def test_every_non_finite_input_element_gives_status_1(spec_path):
+    """Status 1, zero torque, state untouched for NaN, +inf or -inf in any element of q, dq, ref or
+    dref, in every example build. The step tests most inputs through chk (syncgen proves that each
+    reaches it through operators that keep NaN and infinity), so this covers that proof too."""
+    name = syncgen.load_spec(spec_path).name
+    ctl = ccontroller.load(ROOT / "generated" / name)
+    n = ctl.n
+    d = syncgen.design(syncgen.load_spec(spec_path), emit_c=False)
+    q0 = np.asarray(d.operating_point or np.zeros(n), float)
+    h0 = np.asarray(d.h(q0), float).ravel()
+    args = [q0, np.zeros(n), h0 + 1e-3, np.zeros(n)]
+    ctl.init()
+    for _ in range(3):
+        assert ctl.step(*args)[0] == 0
+    before = ctl.get_state()
+    for which in range(4):
+        for k in range(n):
+            for bad in (math.nan, math.inf, -math.inf):
+                poisoned = [a.copy() for a in args]
+                poisoned[which][k] = bad
+                status, tau = ctl.step(*poisoned)
+                assert status == 1 and np.all(tau == 0), (which, k, bad, status)
+                after = ctl.get_state()
+                assert all(np.array_equal(before[key], after[key]) for key in before)

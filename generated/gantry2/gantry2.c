@@ -163,14 +163,14 @@ int gantry2_step(gantry2_state *s,
     gantry2_real xn[GANTRY2_N_STATES];
     int i;
     int status = GANTRY2_OK;
-    int bad = gantry2__count_not_finite(q, GANTRY2_N_AXES) + gantry2__count_not_finite(dq, GANTRY2_N_AXES) +
-              gantry2__count_not_finite(ref, GANTRY2_N_AXES) + gantry2__count_not_finite(dref, GANTRY2_N_AXES);
-    if (bad == 0) {
-        gantry2_real chk[1];
-        gantry2__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-        bad = gantry2__count_not_finite(t, GANTRY2_N_AXES) + gantry2__count_not_finite(xn, GANTRY2_N_STATES) +
-              gantry2__count_not_finite(chk, 1);
-    }
+    int bad;
+    gantry2_real chk[1];
+    gantry2__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
+     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
+     * chk tests them. */
+    bad = gantry2__count_not_finite(t, GANTRY2_N_AXES) +
+          gantry2__count_not_finite(xn, GANTRY2_N_STATES) + gantry2__count_not_finite(chk, 1);
     if ((bad != 0) || (status != GANTRY2_OK)) {
         for (i = 0; i < GANTRY2_N_AXES; i++) {
             tau[i] = 0.0;

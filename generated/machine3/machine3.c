@@ -215,14 +215,14 @@ int machine3_step(machine3_state *s,
     machine3_real xn[MACHINE3_N_STATES];
     int i;
     int status = MACHINE3_OK;
-    int bad = machine3__count_not_finite(q, MACHINE3_N_AXES) + machine3__count_not_finite(dq, MACHINE3_N_AXES) +
-              machine3__count_not_finite(ref, MACHINE3_N_AXES) + machine3__count_not_finite(dref, MACHINE3_N_AXES);
-    if (bad == 0) {
-        machine3_real chk[1];
-        machine3__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-        bad = machine3__count_not_finite(t, MACHINE3_N_AXES) + machine3__count_not_finite(xn, MACHINE3_N_STATES) +
-              machine3__count_not_finite(chk, 1);
-    }
+    int bad;
+    machine3_real chk[1];
+    machine3__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
+     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
+     * chk tests them. */
+    bad = machine3__count_not_finite(t, MACHINE3_N_AXES) +
+          machine3__count_not_finite(xn, MACHINE3_N_STATES) + machine3__count_not_finite(chk, 1);
     if ((bad != 0) || (status != MACHINE3_OK)) {
         for (i = 0; i < MACHINE3_N_AXES; i++) {
             tau[i] = 0.0;

@@ -268,14 +268,14 @@ int paper4_finite_time_step(paper4_finite_time_state *s,
     paper4_finite_time_real xn[PAPER4_FINITE_TIME_N_STATES];
     int i;
     int status = PAPER4_FINITE_TIME_OK;
-    int bad = paper4_finite_time__count_not_finite(q, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(dq, PAPER4_FINITE_TIME_N_AXES) +
-              paper4_finite_time__count_not_finite(ref, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(dref, PAPER4_FINITE_TIME_N_AXES);
-    if (bad == 0) {
-        paper4_finite_time_real chk[1];
-        paper4_finite_time__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-        bad = paper4_finite_time__count_not_finite(t, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(xn, PAPER4_FINITE_TIME_N_STATES) +
-              paper4_finite_time__count_not_finite(chk, 1);
-    }
+    int bad;
+    paper4_finite_time_real chk[1];
+    paper4_finite_time__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
+    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
+     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
+     * chk tests them. */
+    bad = paper4_finite_time__count_not_finite(t, PAPER4_FINITE_TIME_N_AXES) +
+          paper4_finite_time__count_not_finite(xn, PAPER4_FINITE_TIME_N_STATES) + paper4_finite_time__count_not_finite(chk, 1);
     if ((bad != 0) || (status != PAPER4_FINITE_TIME_OK)) {
         for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
             tau[i] = 0.0f;

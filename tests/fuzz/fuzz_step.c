@@ -225,6 +225,7 @@ int main(int argc, char **argv)
     real_t *in[4];
     long total, call;
     int i, j;
+    int input_not_finite;
     if (argc != 3 + N) {
         fprintf(stderr, "usage: %s SEED CALLS LIMIT_0 .. LIMIT_%d (a number, or inf)\n", argv[0], N - 1);
         return 2;
@@ -306,6 +307,12 @@ int main(int argc, char **argv)
         for (i = 0; i < N; i++) {
             tau[i] = (call & 1) ? (real_t)NAN : (real_t)12345;   /* must be overwritten */
         }
+        input_not_finite = 0;
+        for (j = 0; j < 4; j++) {
+            for (i = 0; i < N; i++) {
+                input_not_finite |= !isfinite(in[j][i]);
+            }
+        }
         probe_before = PROBE_COUNT();
         rc = F(step)(&s, q, dq, ref, dref, tau);
         calls++;
@@ -313,6 +320,10 @@ int main(int argc, char **argv)
             if (memcmp(in_copy[j], in[j], sizeof q) != 0) {
                 fail(call, "step modified an input array", j, 0);
             }
+        }
+        if (input_not_finite && rc != 1) {
+            fail(call, "a non-finite input did not give status 1", rc, 0);
+            dump_inputs(q, dq, ref, dref);
         }
         if (rc == 0) {
             ok++;
