@@ -421,7 +421,7 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
-    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}))
+    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None)
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
@@ -697,8 +697,23 @@ def _read_uncertainty(ctx: _Ctx, value) -> Uncertainty:
     return Uncertainty(tuple(ranges), seed)
 
 
-def _read_acceptance(ctx: _Ctx, value) -> Acceptance:
+def _read_acceptance(ctx: _Ctx, value, sim: Simulation, axes, task: bool) -> Acceptance:
     keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
     m = _Map(ctx, value, "acceptance", keys)
     vals = [None if m.get(k) is None else _number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
-    return Acceptance(*vals)
+    acc = Acceptance(*vals)
+    # a limit on a figure the simulation never measures would fail every verify: say so now
+    if acc.settling_time_max is not None:
+        if sim.reference.type != "constant":
+            raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
+                            f"reference, and simulation.reference.type is {sim.reference.type!r}")
+        start = sim.initial_position or (0.0,) * len(axes)
+        for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
+            if not task and r == q0:
+                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
+                                f"({r:g}): with no initial error there is no settling time to measure "
+                                f"(simulation.reference.value[{k}])")
+    if acc.peak_error_max is not None and not sim.events:
+        raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
+                        "simulation.events is empty")
+    return acc
