@@ -6,6 +6,7 @@ over values prepared here (`_context`).
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import hashlib
@@ -14,6 +15,7 @@ import math
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
 
@@ -199,11 +201,45 @@ def _exchange(a: Path, b: Path) -> bool:
     return rc == 0
 
 
+def _fsync_dir(path: Path) -> None:
+    """Make the folder's entries (created files, renames) durable, not only its files' contents."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def _locked(out_dir: Path) -> Iterator[None]:
+    """Hold an exclusive advisory lock on out_dir: builds into one folder run one at a time."""
+    try:
+        import fcntl
+    except ImportError:                 # no flock (not POSIX): builds are not serialized
+        yield
+        return
+    fd = os.open(out_dir, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)                    # releases the lock
+
+
+def _sweep(out_dir: Path, name: str) -> None:
+    """Remove the temporary siblings a killed build left behind. Called under the lock, so none of
+    them belongs to a build still running."""
+    for p in out_dir.iterdir():
+        if p.name.startswith((f".{name}.new-", f".{name}.old-")) and p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p, ignore_errors=True)
+
+
 def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
     """Write `files` as the folder out_dir/name, replacing any previous one atomically.
 
     The files go to a temporary sibling first; only when all are written and synced is it swapped
-    into place, so a failure or a kill at any point leaves the previous output whole."""
+    into place, so a failure or a kill at any point leaves the previous output whole. Builds into
+    one folder hold a lock on it; each removes what a killed one left behind."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / name
@@ -212,7 +248,15 @@ def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
                            f"follow links: remove it, or build into the folder it points to with -o")
     if target.exists() and not target.is_dir():
         raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
-    tmp = Path(tempfile.mkdtemp(prefix=f".{name}.new-", dir=out_dir))
+    with _locked(out_dir):
+        _sweep(out_dir, name)
+        _write_locked(files, out_dir, target)
+        _fsync_dir(out_dir)
+    return target
+
+
+def _write_locked(files: dict[str, bytes], out_dir: Path, target: Path) -> None:
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=out_dir))
     try:
         for fname, data in files.items():
             with open(tmp / fname, "wb") as fh:
@@ -220,18 +264,18 @@ def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
                 fh.flush()
                 os.fsync(fh.fileno())
         os.chmod(tmp, 0o755)
+        _fsync_dir(tmp)
         if not target.exists():
             os.rename(tmp, target)
-            return target
+            return
         if _exchange(tmp, target):
             shutil.rmtree(tmp)          # tmp now holds the previous output
-            return target
-        old = Path(tempfile.mkdtemp(prefix=f".{name}.old-", dir=out_dir))
+            return
+        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=out_dir))
         os.rmdir(old)
         os.rename(target, old)          # not atomic between these two renames: only where
         os.rename(tmp, target)          # renameat2 is missing (non-Linux)
         shutil.rmtree(old)
-        return target
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

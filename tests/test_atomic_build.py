@@ -185,8 +185,8 @@ def test_killed_rebuild_leaves_old_or_new_output_whole(specs, point, tmp_path):
     assert_complete(target)
     after_next = strays(out)
     print(f"[kill at {where}] after the next build: left behind {after_next}")
-    # a finished build leaves no new siblings of its own
-    assert set(after_next) <= set(left)
+    # the next build removes what the killed one left behind, and leaves nothing of its own
+    assert after_next == []
 
 
 @pytest.mark.parametrize("point", ["fsync:1", "fsync:last", "before_swap", "after_swap"])
@@ -204,6 +204,59 @@ def test_killed_first_build_leaves_no_partial_folder(specs, point, tmp_path):
     r = syncgen_build(specs["new"], out, env)
     assert r.returncode == 0, r.stderr
     assert contents(target) == specs["expected"]["new"]
+
+
+def test_concurrent_builds_into_one_folder(specs, tmp_path):
+    """Builds of the old and the new spec started together into one folder all succeed (they take
+    turns on the folder's lock, so none sweeps another's temporary folder), and the result is one of
+    the two outputs, whole, with nothing left beside it."""
+    out, env = tmp_path / "out", _env(tmp_path / "tmp")
+    cmd = [sys.executable, "-m", "syncgen.cli", "build"]
+    procs = [subprocess.Popen([*cmd, str(specs["old" if i % 2 else "new"]), "-o", str(out)], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for i in range(4)]
+    results = [(p.wait(timeout=300), p.stderr.read()) for p in procs]
+    for p in procs:
+        p.stdout.close()
+        p.stderr.close()
+    assert all(rc == 0 for rc, _ in results), results
+    assert contents(out / NAME) in (specs["expected"]["old"], specs["expected"]["new"])
+    assert_complete(out / NAME)
+    assert strays(out) == []
+
+
+def test_a_build_waits_for_the_folder_lock_before_it_sweeps(specs, tmp_path):
+    """While another build holds out/'s lock, its temporary folder is live: a second build waits,
+    touches nothing, and sweeps only once the lock is free."""
+    import fcntl
+    out, env = tmp_path / "out", _env(tmp_path / "tmp")
+    out.mkdir()
+    live = out / f".{NAME}.new-live"
+    live.mkdir()
+    fd = os.open(out, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        proc = subprocess.Popen([sys.executable, "-m", "syncgen.cli", "build", str(specs["new"]), "-o", str(out)],
+                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        with pytest.raises(subprocess.TimeoutExpired):
+            proc.wait(timeout=8)                  # design takes about a second; then it blocks on the lock
+        assert live.is_dir() and not (out / NAME).exists()
+    finally:
+        os.close(fd)
+    assert proc.wait(timeout=300) == 0
+    assert not live.exists()
+    assert contents(out / NAME) == specs["expected"]["new"]
+
+
+def test_a_build_leaves_other_builds_leftovers_alone(specs, tmp_path):
+    """The sweep removes only this build's own leftovers (`.<name>.new-*`), not another name's."""
+    out, env = tmp_path / "out", _env(tmp_path / "tmp")
+    out.mkdir()
+    (out / f".{NAME}.new-dead1").mkdir()
+    (out / f".{NAME}.new-dead1" / "half.c").write_text("/* a killed build */")
+    (out / f".{NAME}x.new-other").mkdir()
+    (out / "keep.txt").write_text("mine")
+    assert syncgen_build(specs["new"], out, env).returncode == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted([NAME, f".{NAME}x.new-other", "keep.txt"])
 
 
 def test_rebuild_replaces_every_file(specs, tmp_path):
