@@ -44,7 +44,8 @@ def test_redundancy_is_what_coupled_control_adds():
     """With a moving (sine) reference a lost axis stops tracking in tracking mode, but keeps tracking
     in coupled control, where the sync loop drives it."""
     sine = lambda s: s.replace("reference: {type: constant, value: [1, 2, 3, 4]}",
-                               "reference: {type: sine, amplitude: [1, 2, 3, 4], frequency: 0.1}")
+                               "reference: {type: sine, amplitude: [1, 2, 3, 4], frequency: 0.1}").replace(
+                               "settling_time_max: 1.5, ", "")   # no settling time with a sine reference
     lose = lambda s: sine(s).replace("  reference:", "  events: [{at: 2.51, axis: 0, tracking: lost}]\n  reference:", 1)
     coupled = _sim("paper4_coupled_control", sine)
     tracking = _sim("paper4_tracking", lose)
