@@ -7,7 +7,7 @@ from pathlib import Path
 from . import codegen
 from .design import design
 from .simulate import SimResult, simulate as _simulate
-from .spec import Spec
+from .model import Spec
 from .verify import Report, verify as _verify
 
 

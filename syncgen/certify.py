@@ -22,7 +22,7 @@ import casadi as ca
 import numpy as np
 
 from .design import Design, design
-from .spec import Spec
+from .model import Spec
 
 NEUTRAL_TOL = 1e-9          # |z| within this of 1 is a neutral (undamped) mode
 
@@ -49,7 +49,7 @@ class Certificate:
 
 
 def state_labels(d: Design) -> list[str]:
-    labels = [f"plant.q" for _ in range(d.spec.n)] + [f"plant.w" for _ in range(d.spec.n)]
+    labels = ["plant.q"] * d.spec.n + ["plant.w"] * d.spec.n
     for b in d.blocks:
         labels += [f"observer.{b.name}"] * b.size
     return labels

@@ -25,7 +25,7 @@ from . import __version__
 from .cemit import real_literal
 from .design import Design
 from .errors import SyncgenError
-from .spec import Law, Mode
+from .model import Law, Mode
 
 COULOMB_WIDTH = 0.01   # rad/s: Coulomb friction is c tanh(w / COULOMB_WIDTH) in the simulation
 RIG_COUNTS_PER_RAD = 14016.0   # the paper's rig's encoder, when the spec declares none

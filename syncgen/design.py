@@ -28,7 +28,7 @@ import numpy as np
 
 from . import cemit, structure, taskspace
 from .errors import SpecError
-from .spec import TASK_MODES, Law, Loop, Mode, Spec
+from .model import TASK_MODES, Law, Loop, Mode, Spec
 
 COND_WARN = 1.0e3                                   # verify fails above this (exit 1)
 COND_HARD = {"double": 1.0e10, "float": 1.0e5}      # the spec is rejected above this (exit 2)
@@ -174,7 +174,7 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         if np.any(d == 0):
             k = int(np.flatnonzero(d == 0)[0])
             raise SpecError(f"T[{k}][{k}] is 0: coupled_error needs S = diag(sign(diag T)) and so a diagonal "
-                            "without zeros", path=f"coupling.matrix", line=spec.line_of("coupling.matrix"),
+                            "without zeros", path="coupling.matrix", line=spec.line_of("coupling.matrix"),
                             source=spec.source)
         S = np.diag(np.sign(d))
         alpha = np.array(spec.coupling.alpha)

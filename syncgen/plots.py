@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from .simulate import SimResult
-from .spec import Spec
+from .model import Spec
 
 STEADY_FRACTION = 0.6          # the zoomed error panel shows the last 60% of the run
 _SAVE = {"dpi": 120, "format": "png", "metadata": {"Software": None}}

@@ -10,14 +10,15 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import enum
 import hashlib
 import math
 import re
-from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import SpecError
+from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis, ConvergenceLaw, Coupling,  # noqa: F401
+                    Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec, StepDisturbance, Task,
+                    Uncertainty, nearest_line)   # the model, re-exported: syncgen.spec.Mode etc. keep working
 from .yamlload import MAX_BYTES, load_yaml
 
 FORMAT_VERSION = 1
@@ -25,161 +26,6 @@ MAX_AXES = 256
 # Magnitude of a controller parameter (the numbers that become constants of the generated C), unless 0:
 # beyond it a value is a unit mistake, and its reciprocal or powers overflow (float's range is 1e-38..3e38).
 PARAM_RANGE = (1e-12, 1e12)
-
-
-class Mode(str, enum.Enum):
-    TRACKING = "tracking"
-    SYNC = "sync"
-    COUPLED_ERROR = "coupled_error"
-    COUPLED_CONTROL = "coupled_control"
-    TASK = "task"
-    TASK_SYNC = "task_sync"
-    TASK_COUPLED_ERROR = "task_coupled_error"
-
-
-TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
-MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
-NAMED_MATRICES = ("hadamard", "common_difference")
-
-
-class Law(str, enum.Enum):
-    LINEAR = "linear"
-    SLIDING = "sliding"
-    FINITE_TIME = "finite_time"
-
-
-@dataclass(frozen=True)
-class Axis:
-    name: str
-    inertia: float                 # nominal a_k, kg m^2
-    torque_limit: float | None     # N m, None: unlimited
-
-
-@dataclass(frozen=True)
-class ConvergenceLaw:
-    type: Law
-    gain: tuple[float, ...]        # K (linear, finite_time) or U (sliding), per component
-    rho: float | None              # finite_time exponent, 0 < rho < 1
-    boundary_layer: tuple[float, ...] | None   # phi per component; None: none
-
-
-@dataclass(frozen=True)
-class Loop:
-    """One loop on a control error e_z: sigma = C e_z + de_z, observer gain L, law Psi."""
-    C: tuple[float, ...]
-    law: ConvergenceLaw
-    observer_gain: tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class Coupling:
-    mode: Mode
-    matrix: tuple[tuple[float, ...], ...] | None   # T, resolved to numbers
-    matrix_name: str | None                         # the named construction, if one was used
-    alpha: tuple[float, ...] | None
-    lam: float | None                               # the spec's `lambda`
-    formulation: str | None = None                  # coupled_control: neutral_free (default) | paper
-
-
-@dataclass(frozen=True)
-class StepDisturbance:
-    at: float
-    torque: tuple[float, ...]
-
-
-@dataclass(frozen=True)
-class Plant:
-    inertia_scale: tuple[float, ...]
-    viscous: tuple[float, ...]
-    coulomb: tuple[float, ...]
-    coupling_stiffness: float
-    load: tuple[float, ...]
-    step_disturbance: StepDisturbance | None
-
-
-@dataclass(frozen=True)
-class Reference:
-    type: str                      # constant | sine
-    value: tuple[float, ...]       # constant: the value; sine: the amplitude
-    frequency: float               # Hz (sine)
-    offset: tuple[float, ...] = ()     # sine: value = offset + amplitude sin(2 pi f t + phase)
-    phase: tuple[float, ...] = ()      # sine: rad
-
-
-@dataclass(frozen=True)
-class Task:
-    """The task function h(q) of the task modes: expressions in the axis names, or h = matrix q."""
-    h: tuple[str, ...] | None
-    matrix: tuple[tuple[float, ...], ...] | None
-    constants: tuple[tuple[str, float], ...]
-    domain: tuple[tuple[float, float], ...]     # per axis; (-inf, inf) where not declared
-
-
-@dataclass(frozen=True)
-class Event:
-    at: float
-    axis: int
-    tracking: str                  # lost | restored
-
-
-@dataclass(frozen=True)
-class Sensors:
-    encoder_counts_per_rad: float | None
-    velocity: str                  # exact | filtered_difference
-    bandwidth: float               # rad/s of the velocity filter
-
-
-@dataclass(frozen=True)
-class Uncertainty:
-    """Ranges for `verify --sweep`: (plant key, low, high), drawn uniformly per axis."""
-    ranges: tuple[tuple[str, float, float], ...]
-    seed: int
-
-
-@dataclass(frozen=True)
-class Simulation:
-    duration: float
-    plant: Plant
-    reference: Reference
-    events: tuple[Event, ...]
-    sensors: Sensors
-    record_interval: float
-    uncertainty: Uncertainty = Uncertainty((), 1)
-    initial_position: tuple[float, ...] = ()    # q(0); empty: all zero
-
-
-@dataclass(frozen=True)
-class Acceptance:
-    settling_time_max: float | None
-    steady_state_error_max: float | None
-    sync_error_max: float | None
-    peak_error_max: float | None
-
-
-@dataclass(frozen=True)
-class Spec:
-    name: str
-    description: str
-    sample_time: float
-    real: str
-    axes: tuple[Axis, ...]
-    dob_gain: tuple[float, ...] | None
-    coupling: Coupling
-    control: Loop
-    sync: Loop | None              # coupled_control: the sync loop
-    simulation: Simulation
-    acceptance: Acceptance
-    source: str                    # file name, for messages
-    sha256: str                    # of the spec file's bytes
-    lines: tuple[tuple[str, int], ...] = ()
-    task: Task | None = None       # the task modes' h(q)
-
-    @property
-    def n(self) -> int:
-        return len(self.axes)
-
-    def line_of(self, path: str) -> int | None:
-        return _nearest_line(dict(self.lines), path)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -192,22 +38,13 @@ void volatile while _Bool _Complex _Imaginary bool true false NULL main errno as
 MAX_IDENT = 31
 
 
-def _nearest_line(lines: dict[str, int], path: str) -> int | None:
-    while path:
-        if path in lines:
-            return lines[path]
-        cut = max(path.rfind("."), path.rfind("["))
-        path = path[:cut] if cut > 0 else ""
-    return None
-
-
 class _Ctx:
     def __init__(self, lines: dict[str, int], source: str):
         self.lines = lines
         self.source = source
 
     def error(self, path: str, message: str) -> SpecError:
-        return SpecError(message, path=path, line=_nearest_line(self.lines, path), source=self.source)
+        return SpecError(message, path=path, line=nearest_line(self.lines, path), source=self.source)
 
 
 def _fmt(value) -> str:

@@ -247,7 +247,7 @@ def _scale_columns(M: np.ndarray, H: np.ndarray) -> list[np.ndarray]:
     if np.any(dr == 0) or not np.all(np.isfinite(dr)):
         return []
     out = [dr]
-    plus, minus = s > 0, s < 0
+    minus = s < 0
     for i in range(n):                  # link the classes: B[i, j] equal for every j != i
         q = {}
         for j in range(n):

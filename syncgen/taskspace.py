@@ -20,7 +20,7 @@ import numpy as np
 
 from . import expr
 from .errors import SpecError
-from .spec import Spec
+from .model import Spec
 
 GRID_POINTS = 20000
 

@@ -19,7 +19,7 @@ import numpy as np
 from . import ccontroller, certify, codegen, sweep as _sweep
 from .design import COND_WARN, Design, design
 from .simulate import compile_sim, run_sim
-from .spec import Law, Mode, Spec
+from .model import Law, Mode, Spec
 from .toolchain import CompileError, find_cc
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle

@@ -7,7 +7,7 @@ import pytest
 
 import syncgen
 from syncgen import ccontroller
-from syncgen.toolchain import PORTABLE, STRICT, compile_c
+from syncgen.toolchain import STRICT, compile_c
 
 from conftest import ROOT, SPECS
 

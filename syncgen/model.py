@@ -1,0 +1,175 @@
+"""The data model of a spec: the frozen dataclasses that `spec.load` returns, and their enums.
+
+Every field is already checked when one of these exists (spec.py reads and checks; docs/spec.md
+documents each key). Nothing here reads YAML.
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+
+
+class Mode(str, enum.Enum):
+    TRACKING = "tracking"
+    SYNC = "sync"
+    COUPLED_ERROR = "coupled_error"
+    COUPLED_CONTROL = "coupled_control"
+    TASK = "task"
+    TASK_SYNC = "task_sync"
+    TASK_COUPLED_ERROR = "task_coupled_error"
+
+
+TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
+MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
+NAMED_MATRICES = ("hadamard", "common_difference")
+
+
+class Law(str, enum.Enum):
+    LINEAR = "linear"
+    SLIDING = "sliding"
+    FINITE_TIME = "finite_time"
+
+
+@dataclass(frozen=True)
+class Axis:
+    name: str
+    inertia: float                 # nominal a_k, kg m^2
+    torque_limit: float | None     # N m, None: unlimited
+
+
+@dataclass(frozen=True)
+class ConvergenceLaw:
+    type: Law
+    gain: tuple[float, ...]        # K (linear, finite_time) or U (sliding), per component
+    rho: float | None              # finite_time exponent, 0 < rho < 1
+    boundary_layer: tuple[float, ...] | None   # phi per component; None: none
+
+
+@dataclass(frozen=True)
+class Loop:
+    """One loop on a control error e_z: sigma = C e_z + de_z, observer gain L, law Psi."""
+    C: tuple[float, ...]
+    law: ConvergenceLaw
+    observer_gain: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Coupling:
+    mode: Mode
+    matrix: tuple[tuple[float, ...], ...] | None   # T, resolved to numbers
+    matrix_name: str | None                         # the named construction, if one was used
+    alpha: tuple[float, ...] | None
+    lam: float | None                               # the spec's `lambda`
+    formulation: str | None = None                  # coupled_control: neutral_free (default) | paper
+
+
+@dataclass(frozen=True)
+class StepDisturbance:
+    at: float
+    torque: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class Plant:
+    inertia_scale: tuple[float, ...]
+    viscous: tuple[float, ...]
+    coulomb: tuple[float, ...]
+    coupling_stiffness: float
+    load: tuple[float, ...]
+    step_disturbance: StepDisturbance | None
+
+
+@dataclass(frozen=True)
+class Reference:
+    type: str                      # constant | sine
+    value: tuple[float, ...]       # constant: the value; sine: the amplitude
+    frequency: float               # Hz (sine)
+    offset: tuple[float, ...] = ()     # sine: value = offset + amplitude sin(2 pi f t + phase)
+    phase: tuple[float, ...] = ()      # sine: rad
+
+
+@dataclass(frozen=True)
+class Task:
+    """The task function h(q) of the task modes: expressions in the axis names, or h = matrix q."""
+    h: tuple[str, ...] | None
+    matrix: tuple[tuple[float, ...], ...] | None
+    constants: tuple[tuple[str, float], ...]
+    domain: tuple[tuple[float, float], ...]     # per axis; (-inf, inf) where not declared
+
+
+@dataclass(frozen=True)
+class Event:
+    at: float
+    axis: int
+    tracking: str                  # lost | restored
+
+
+@dataclass(frozen=True)
+class Sensors:
+    encoder_counts_per_rad: float | None
+    velocity: str                  # exact | filtered_difference
+    bandwidth: float               # rad/s of the velocity filter
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Ranges for `verify --sweep`: (plant key, low, high), drawn uniformly per axis."""
+    ranges: tuple[tuple[str, float, float], ...]
+    seed: int
+
+
+@dataclass(frozen=True)
+class Simulation:
+    duration: float
+    plant: Plant
+    reference: Reference
+    events: tuple[Event, ...]
+    sensors: Sensors
+    record_interval: float
+    uncertainty: Uncertainty = Uncertainty((), 1)
+    initial_position: tuple[float, ...] = ()    # q(0); empty: all zero
+
+
+@dataclass(frozen=True)
+class Acceptance:
+    settling_time_max: float | None
+    steady_state_error_max: float | None
+    sync_error_max: float | None
+    peak_error_max: float | None
+
+
+@dataclass(frozen=True)
+class Spec:
+    name: str
+    description: str
+    sample_time: float
+    real: str
+    axes: tuple[Axis, ...]
+    dob_gain: tuple[float, ...] | None
+    coupling: Coupling
+    control: Loop
+    sync: Loop | None              # coupled_control: the sync loop
+    simulation: Simulation
+    acceptance: Acceptance
+    source: str                    # file name, for messages
+    sha256: str                    # of the spec file's bytes
+    lines: tuple[tuple[str, int], ...] = ()
+    task: Task | None = None       # the task modes' h(q)
+
+    @property
+    def n(self) -> int:
+        return len(self.axes)
+
+    def line_of(self, path: str) -> int | None:
+        return nearest_line(dict(self.lines), path)
+
+
+def nearest_line(lines: dict[str, int], path: str) -> int | None:
+    """The line of `path` in the spec file, or of its nearest enclosing key that has one."""
+    while path:
+        if path in lines:
+            return lines[path]
+        cut = max(path.rfind("."), path.rfind("["))
+        path = path[:cut] if cut > 0 else ""
+    return None
