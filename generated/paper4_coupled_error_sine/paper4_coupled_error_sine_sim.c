@@ -7,7 +7,9 @@
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: paper4_coupled_error_sine_sim OUT.csv [PLANT]   writes one row every 35 samples (t, ref, q, dq,
- * tau per axis, status) and prints a one-line JSON summary (computed at every sample) to stdout.
+ * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
+ * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
+ * (computed at every sample) to stdout.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
  * inertia[N] viscous[N] coulomb[N] load[N] step_torque[N] spring (true values, SI units); "-"
  * keeps the spec's. AXIS STEP, optional, replace the spec's events by the loss of that axis's
@@ -185,8 +187,8 @@ int main(int argc, char **argv)
         }
         if (k % RECORD_EVERY == 0 || k == STEPS) {
             fprintf(out, "%.9g", t);
-            for (i = 0; i < N; i++) fprintf(out, ",%.12g", (double)cref[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.12g", q[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
             fprintf(out, ",%d\n", status);
