@@ -346,7 +346,7 @@ def measure_sim(cc: str, reps: int, np_steps: int, tmp: Path, spec_path: Path) -
             "ratio": statistics.median(pair), "ratios": pair, "cpu_s": cpus, "numpy_cpu_s": np_cpus,
             "cpu_ratio": statistics.median(cpu_pair) if cpu_pair else None,
             "trajectory_max_abs_diff": traj_err, "trajectory_rows_compared": len(rows),
-            "trajectory_ok": traj_err <= 1e-8 * max(1.0, float(np.max(np.abs(q_c))))}
+            "trajectory_ok": traj_err <= 1e-12 * max(1.0, float(np.max(np.abs(q_c))))}
 
 
 # ------------------------------------------------------------------------------------------------ report
