@@ -73,12 +73,12 @@ class Kernel:
     carried: tuple[str, ...] = ()   # inputs whose every element carries non-finiteness into `check`
 
 
-def carried_inputs(fun: ca.Function, output: int) -> list[list[bool]]:
+def carried_inputs(fun: ca.Function, output: int, real: str = "double") -> list[list[bool]]:
     """For each input element of `fun`: does a non-finite value there make output `output` non-finite?
 
     True for element (i, k) when the value flows into some element of that output along a path of
     operators that carry non-finiteness (`_CARRY_ALL`, a division's numerator, the base of a
-    positive constant power), whatever the other inputs are. The wrapper need not test such an
+    positive constant power, positive as written in `real`), whatever the other inputs are. The wrapper need not test such an
     input for finiteness itself: testing the output catches it. A conservative analysis: False
     means only that no such path was proved.
     """
@@ -95,7 +95,8 @@ def carried_inputs(fun: ca.Function, output: int) -> list[list[bool]]:
         if op == ca.OP_INPUT:
             sets[out[0]] = 1 << (offset[arg[0]] + arg[1])
         elif op == ca.OP_CONST:
-            const[out[0]] = fun.instruction_constant(k)
+            value = fun.instruction_constant(k)          # as the C literal has it: 1e-50 is 0.0f in float
+            const[out[0]] = float(np.float32(value)) if real == "float" else value
             sets[out[0]] = 0
         elif op == ca.OP_OUTPUT:
             if out[0] == output:
@@ -111,6 +112,8 @@ def carried_inputs(fun: ca.Function, output: int) -> list[list[bool]]:
             sets[out[0]] = sets[arg[0]]
         else:
             sets[out[0]] = 0
+        if op not in (ca.OP_CONST, ca.OP_OUTPUT):
+            const.pop(out[0], None)            # the register no longer holds that constant
     return [[bool(reached >> (offset[i] + k) & 1) for k in range(fun.nnz_in(i))] for i in range(fun.n_in())]
 
 
@@ -195,6 +198,6 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
     body = "\n".join("    " + line for line in lines)
     carried = ()
     if check is not None:
-        flags = carried_inputs(fun, outputs.index(check))
+        flags = carried_inputs(fun, outputs.index(check), real)
         carried = tuple(name for name, f in zip(inputs, flags) if f and all(f))
     return Kernel(body=body, operations=ops, calls=calls, carried=carried)

@@ -137,7 +137,10 @@ def _context(d: Design) -> dict:
         "blocks": d.blocks, "one": one, "zero": zero,
         "step_indent": " " * len(f"int {name}_step("), "law_indent": " " * len(f"static void {name}__law("),
         "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
-        "checked_inputs": [v for v in ("q", "dq", "ref", "dref") if v not in d.kernel.carried],
+        # inputs tested explicitly: those the emitter cannot prove to reach chk, and in the task modes all
+        # (a finite q outside the domain can give non-finite results: status 2, told from a bad input)
+        "checked_inputs": [v for v in ("q", "dq", "ref", "dref") if task is not None or v not in d.kernel.carried],
+        "carried_inputs": [v for v in ("q", "dq", "ref", "dref") if task is None and v in d.kernel.carried],
         "law_text": _law_text(d), "real_doc": _real_doc(spec.real),
         "precision_doc": (_precision_doc(spec.real, sim.sensors.encoder_counts_per_rad) if not d.is_task else
                           "the task error e = h(q) - ref is formed from h(q), computed from q in the real type."),

@@ -54,3 +54,11 @@ def test_every_claimed_input_really_makes_the_output_non_finite(name, expr):
         v[k] = rng.choice([math.nan, math.inf, -math.inf])
         out = float(f(v[:2], v[2:]))
         assert not math.isfinite(out), (v, out)
+
+
+def test_a_positive_exponent_that_float_rounds_to_zero_does_not_carry():
+    """pow(x, 1e-50) is powf(x, 0.0f) in float: 1 for a NaN x."""
+    x = ca.SX.sym("x", 1)
+    f = ca.Function("f", [x], [x ** 1e-50])
+    assert cemit.carried_inputs(f, 0, "double") == [[True]]
+    assert cemit.carried_inputs(f, 0, "float") == [[False]]

@@ -96,7 +96,9 @@ def test_step_returns_status_2_outside_the_domain_with_zero_torque_and_untouched
     for _ in range(10):
         assert ctl.step(q, np.zeros(2), ref, np.zeros(2))[0] == 0
     before = ctl.get_state()
-    for bad_q in ([0.2, 0.1], [0.2, -1.0], [2.0, 1.4], [0.2, 3.0]):     # past q2 >= 0.2, q1 <= 1.5, q2 <= 2.8
+    # past q2 >= 0.2, q1 <= 1.5, q2 <= 2.8; at q2 = 0 (and 1e-300) J is singular, so the law's results
+    # are not finite there: still status 2, a finite q outside the domain, not status 1
+    for bad_q in ([0.2, 0.1], [0.2, -1.0], [2.0, 1.4], [0.2, 3.0], [0.2, 0.0], [0.2, 1e-300]):
         status, tau = ctl.step(np.array(bad_q), np.zeros(2), ref, np.zeros(2))
         assert status == 2 and np.all(tau == 0)
         after = ctl.get_state()

@@ -253,15 +253,18 @@ int arm2_circle_step(arm2_circle_state *s,
     int i;
     int status = ARM2_CIRCLE_OK;
     int bad;
+    int bad_inputs;
     arm2_circle_real chk[1];
     arm2_circle_real gate[2];   /* axes outside the domain; J's regularity ratio */
+    /* Task modes test the inputs themselves: outside the domain h(q) or J(q)^-1 need not be finite
+     * for a finite q, and that is status 2, not 1. */
+    bad = arm2_circle__count_not_finite(q, ARM2_CIRCLE_N_AXES) + arm2_circle__count_not_finite(dq, ARM2_CIRCLE_N_AXES) +
+          arm2_circle__count_not_finite(ref, ARM2_CIRCLE_N_AXES) + arm2_circle__count_not_finite(dref, ARM2_CIRCLE_N_AXES);
+    bad_inputs = bad;
     arm2_circle__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = arm2_circle__count_not_finite(t, ARM2_CIRCLE_N_AXES) +
-          arm2_circle__count_not_finite(xn, ARM2_CIRCLE_N_STATES) + arm2_circle__count_not_finite(chk, 1);
-    if ((bad == 0) && ((gate[0] != 0.0) || !(gate[1] >= ARM2_CIRCLE_REGULARITY_MIN))) {
+    bad += arm2_circle__count_not_finite(t, ARM2_CIRCLE_N_AXES) + arm2_circle__count_not_finite(xn, ARM2_CIRCLE_N_STATES) +
+           arm2_circle__count_not_finite(chk, 1);
+    if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= ARM2_CIRCLE_REGULARITY_MIN))) {
         status = ARM2_CIRCLE_OUTSIDE_DOMAIN;
     }
     if ((bad != 0) || (status != ARM2_CIRCLE_OK)) {

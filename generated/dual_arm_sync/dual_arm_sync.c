@@ -632,15 +632,18 @@ int dual_arm_sync_step(dual_arm_sync_state *s,
     int i;
     int status = DUAL_ARM_SYNC_OK;
     int bad;
+    int bad_inputs;
     dual_arm_sync_real chk[1];
     dual_arm_sync_real gate[2];   /* axes outside the domain; J's regularity ratio */
+    /* Task modes test the inputs themselves: outside the domain h(q) or J(q)^-1 need not be finite
+     * for a finite q, and that is status 2, not 1. */
+    bad = dual_arm_sync__count_not_finite(q, DUAL_ARM_SYNC_N_AXES) + dual_arm_sync__count_not_finite(dq, DUAL_ARM_SYNC_N_AXES) +
+          dual_arm_sync__count_not_finite(ref, DUAL_ARM_SYNC_N_AXES) + dual_arm_sync__count_not_finite(dref, DUAL_ARM_SYNC_N_AXES);
+    bad_inputs = bad;
     dual_arm_sync__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = dual_arm_sync__count_not_finite(t, DUAL_ARM_SYNC_N_AXES) +
-          dual_arm_sync__count_not_finite(xn, DUAL_ARM_SYNC_N_STATES) + dual_arm_sync__count_not_finite(chk, 1);
-    if ((bad == 0) && ((gate[0] != 0.0) || !(gate[1] >= DUAL_ARM_SYNC_REGULARITY_MIN))) {
+    bad += dual_arm_sync__count_not_finite(t, DUAL_ARM_SYNC_N_AXES) + dual_arm_sync__count_not_finite(xn, DUAL_ARM_SYNC_N_STATES) +
+           dual_arm_sync__count_not_finite(chk, 1);
+    if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= DUAL_ARM_SYNC_REGULARITY_MIN))) {
         status = DUAL_ARM_SYNC_OUTSIDE_DOMAIN;
     }
     if ((bad != 0) || (status != DUAL_ARM_SYNC_OK)) {

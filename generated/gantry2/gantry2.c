@@ -165,12 +165,14 @@ int gantry2_step(gantry2_state *s,
     int status = GANTRY2_OK;
     int bad;
     gantry2_real chk[1];
+    bad = 0;
     gantry2__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = gantry2__count_not_finite(t, GANTRY2_N_AXES) +
-          gantry2__count_not_finite(xn, GANTRY2_N_STATES) + gantry2__count_not_finite(chk, 1);
+    /* A non-finite q, dq, ref, dref makes chk non-finite: each reaches chk through +, -, *
+     * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
+     * tests them. The law runs before that test: with floating-point traps enabled
+     * (FE_INVALID), a NaN input traps here. */
+    bad += gantry2__count_not_finite(t, GANTRY2_N_AXES) + gantry2__count_not_finite(xn, GANTRY2_N_STATES) +
+           gantry2__count_not_finite(chk, 1);
     if ((bad != 0) || (status != GANTRY2_OK)) {
         for (i = 0; i < GANTRY2_N_AXES; i++) {
             tau[i] = 0.0;

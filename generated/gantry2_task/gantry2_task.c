@@ -166,15 +166,18 @@ int gantry2_task_step(gantry2_task_state *s,
     int i;
     int status = GANTRY2_TASK_OK;
     int bad;
+    int bad_inputs;
     gantry2_task_real chk[1];
     gantry2_task_real gate[2];   /* axes outside the domain; J's regularity ratio */
+    /* Task modes test the inputs themselves: outside the domain h(q) or J(q)^-1 need not be finite
+     * for a finite q, and that is status 2, not 1. */
+    bad = gantry2_task__count_not_finite(q, GANTRY2_TASK_N_AXES) + gantry2_task__count_not_finite(dq, GANTRY2_TASK_N_AXES) +
+          gantry2_task__count_not_finite(ref, GANTRY2_TASK_N_AXES) + gantry2_task__count_not_finite(dref, GANTRY2_TASK_N_AXES);
+    bad_inputs = bad;
     gantry2_task__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = gantry2_task__count_not_finite(t, GANTRY2_TASK_N_AXES) +
-          gantry2_task__count_not_finite(xn, GANTRY2_TASK_N_STATES) + gantry2_task__count_not_finite(chk, 1);
-    if ((bad == 0) && ((gate[0] != 0.0) || !(gate[1] >= GANTRY2_TASK_REGULARITY_MIN))) {
+    bad += gantry2_task__count_not_finite(t, GANTRY2_TASK_N_AXES) + gantry2_task__count_not_finite(xn, GANTRY2_TASK_N_STATES) +
+           gantry2_task__count_not_finite(chk, 1);
+    if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= GANTRY2_TASK_REGULARITY_MIN))) {
         status = GANTRY2_TASK_OUTSIDE_DOMAIN;
     }
     if ((bad != 0) || (status != GANTRY2_TASK_OK)) {

@@ -217,12 +217,14 @@ int machine3_step(machine3_state *s,
     int status = MACHINE3_OK;
     int bad;
     machine3_real chk[1];
+    bad = 0;
     machine3__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = machine3__count_not_finite(t, MACHINE3_N_AXES) +
-          machine3__count_not_finite(xn, MACHINE3_N_STATES) + machine3__count_not_finite(chk, 1);
+    /* A non-finite q, dq, ref, dref makes chk non-finite: each reaches chk through +, -, *
+     * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
+     * tests them. The law runs before that test: with floating-point traps enabled
+     * (FE_INVALID), a NaN input traps here. */
+    bad += machine3__count_not_finite(t, MACHINE3_N_AXES) + machine3__count_not_finite(xn, MACHINE3_N_STATES) +
+           machine3__count_not_finite(chk, 1);
     if ((bad != 0) || (status != MACHINE3_OK)) {
         for (i = 0; i < MACHINE3_N_AXES; i++) {
             tau[i] = 0.0;

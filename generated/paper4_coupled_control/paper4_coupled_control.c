@@ -303,12 +303,14 @@ int paper4_coupled_control_step(paper4_coupled_control_state *s,
     int status = PAPER4_COUPLED_CONTROL_OK;
     int bad;
     paper4_coupled_control_real chk[1];
+    bad = 0;
     paper4_coupled_control__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = paper4_coupled_control__count_not_finite(t, PAPER4_COUPLED_CONTROL_N_AXES) +
-          paper4_coupled_control__count_not_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES) + paper4_coupled_control__count_not_finite(chk, 1);
+    /* A non-finite q, dq, ref, dref makes chk non-finite: each reaches chk through +, -, *
+     * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
+     * tests them. The law runs before that test: with floating-point traps enabled
+     * (FE_INVALID), a NaN input traps here. */
+    bad += paper4_coupled_control__count_not_finite(t, PAPER4_COUPLED_CONTROL_N_AXES) + paper4_coupled_control__count_not_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES) +
+           paper4_coupled_control__count_not_finite(chk, 1);
     if ((bad != 0) || (status != PAPER4_COUPLED_CONTROL_OK)) {
         for (i = 0; i < PAPER4_COUPLED_CONTROL_N_AXES; i++) {
             tau[i] = 0.0;

@@ -243,12 +243,14 @@ int paper4_sync_step(paper4_sync_state *s,
     int status = PAPER4_SYNC_OK;
     int bad;
     paper4_sync_real chk[1];
+    bad = 0;
     paper4_sync__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = paper4_sync__count_not_finite(t, PAPER4_SYNC_N_AXES) +
-          paper4_sync__count_not_finite(xn, PAPER4_SYNC_N_STATES) + paper4_sync__count_not_finite(chk, 1);
+    /* A non-finite q, dq, ref, dref makes chk non-finite: each reaches chk through +, -, *
+     * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
+     * tests them. The law runs before that test: with floating-point traps enabled
+     * (FE_INVALID), a NaN input traps here. */
+    bad += paper4_sync__count_not_finite(t, PAPER4_SYNC_N_AXES) + paper4_sync__count_not_finite(xn, PAPER4_SYNC_N_STATES) +
+           paper4_sync__count_not_finite(chk, 1);
     if ((bad != 0) || (status != PAPER4_SYNC_OK)) {
         for (i = 0; i < PAPER4_SYNC_N_AXES; i++) {
             tau[i] = 0.0;

@@ -211,12 +211,14 @@ int paper4_tracking_step(paper4_tracking_state *s,
     int status = PAPER4_TRACKING_OK;
     int bad;
     paper4_tracking_real chk[1];
+    bad = 0;
     paper4_tracking__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk);
-    /* A non-finite q, dq, ref or dref makes chk non-finite: each reaches chk through +, -, * and
-     * functions that keep NaN and infinity (checked by syncgen on this law's graph), so testing
-     * chk tests them. */
-    bad = paper4_tracking__count_not_finite(t, PAPER4_TRACKING_N_AXES) +
-          paper4_tracking__count_not_finite(xn, PAPER4_TRACKING_N_STATES) + paper4_tracking__count_not_finite(chk, 1);
+    /* A non-finite q, dq, ref, dref makes chk non-finite: each reaches chk through +, -, *
+     * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
+     * tests them. The law runs before that test: with floating-point traps enabled
+     * (FE_INVALID), a NaN input traps here. */
+    bad += paper4_tracking__count_not_finite(t, PAPER4_TRACKING_N_AXES) + paper4_tracking__count_not_finite(xn, PAPER4_TRACKING_N_STATES) +
+           paper4_tracking__count_not_finite(chk, 1);
     if ((bad != 0) || (status != PAPER4_TRACKING_OK)) {
         for (i = 0; i < PAPER4_TRACKING_N_AXES; i++) {
             tau[i] = 0.0;
