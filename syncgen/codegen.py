@@ -9,6 +9,7 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import ctypes.util
+import errno
 import hashlib
 import json
 import math
@@ -24,7 +25,7 @@ import jinja2
 from . import __version__
 from .cemit import real_literal
 from .design import Design
-from .errors import SyncgenError
+from .errors import EnvironmentProblem, SyncgenError
 from .model import Law, Mode
 
 COULOMB_WIDTH = 0.01   # rad/s: Coulomb friction is c tanh(w / COULOMB_WIDTH) in the simulation
@@ -204,37 +205,63 @@ def _exchange(a: Path, b: Path) -> bool:
     return rc == 0
 
 
+# fsync of a folder and flock are not supported everywhere (some file systems, NFS, non-POSIX
+# systems): where they are not, a build still works, without that guarantee
+_UNSUPPORTED = {errno.EINVAL, errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EACCES,
+                errno.EPERM, errno.EISDIR}
+
+
 def _fsync_dir(path: Path) -> None:
     """Make the folder's entries (created files, renames) durable, not only its files' contents."""
-    fd = os.open(path, os.O_RDONLY)
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
     try:
         os.fsync(fd)
+    except OSError as exc:
+        if exc.errno not in _UNSUPPORTED:
+            raise
     finally:
         os.close(fd)
 
 
 @contextlib.contextmanager
-def _locked(out_dir: Path) -> Iterator[None]:
-    """Hold an exclusive advisory lock on out_dir: builds into one folder run one at a time."""
+def _locked(out_dir: Path) -> Iterator[bool]:
+    """Hold an exclusive advisory lock on out_dir, so builds into one folder run one at a time.
+    Yields whether the lock is held (False where the system or file system cannot lock a folder)."""
     try:
         import fcntl
-    except ImportError:                 # no flock (not POSIX): builds are not serialized
-        yield
+        fd = os.open(out_dir, os.O_RDONLY)
+    except (ImportError, OSError):
+        yield False
         return
-    fd = os.open(out_dir, os.O_RDONLY)
     try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError as exc:
+            if exc.errno not in _UNSUPPORTED:
+                raise
+            yield False
+            return
+        yield True
     finally:
         os.close(fd)                    # releases the lock
 
 
-def _sweep(out_dir: Path, name: str) -> None:
-    """Remove the temporary siblings a killed build left behind. Called under the lock, so none of
-    them belongs to a build still running."""
-    for p in out_dir.iterdir():
-        if p.name.startswith((f".{name}.new-", f".{name}.old-")) and p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p, ignore_errors=True)
+def _recover(out_dir: Path, target: Path) -> None:
+    """Under the lock: put back the previous output a killed build had moved aside (the two-rename
+    fallback), then remove the temporary folders killed builds left. None belongs to a live build."""
+    name = target.name
+    left = [p for p in out_dir.iterdir() if p.is_dir() and not p.is_symlink()
+            and p.name.startswith((f".{name}.new-", f".{name}.old-"))]
+    old = [p for p in left if p.name.startswith(f".{name}.old-")]
+    if old and not target.exists():
+        keep = max(old, key=lambda p: p.stat().st_mtime)     # the whole previous output, renamed aside
+        os.rename(keep, target)
+        left.remove(keep)
+    for p in left:
+        shutil.rmtree(p, ignore_errors=True)
 
 
 def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
@@ -242,19 +269,26 @@ def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
 
     The files go to a temporary sibling first; only when all are written and synced is it swapped
     into place, so a failure or a kill at any point leaves the previous output whole. Builds into
-    one folder hold a lock on it; each removes what a killed one left behind."""
+    one folder take turns on a lock on it; each cleans up after a killed one."""
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     target = out_dir / name
-    if target.is_symlink():
-        raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does not "
-                           f"follow links: remove it, or build into the folder it points to with -o")
-    if target.exists() and not target.is_dir():
-        raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
-    with _locked(out_dir):
-        _sweep(out_dir, name)
-        _write_locked(files, out_dir, target)
-        _fsync_dir(out_dir)
+    try:
+        created = not out_dir.exists()
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if created:
+            _fsync_dir(out_dir.parent)
+        with _locked(out_dir) as locked:
+            if target.is_symlink():
+                raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does "
+                                   f"not follow links: remove it, or build into the folder it points to with -o")
+            if locked:
+                _recover(out_dir, target)
+            if target.exists() and not target.is_dir():
+                raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
+            _write_locked(files, out_dir, target)
+            _fsync_dir(out_dir)
+    except OSError as exc:
+        raise EnvironmentProblem(f"cannot write the build into {out_dir}: {exc.strerror or exc}") from None
     return target
 
 

@@ -47,15 +47,29 @@ def is_tmp(path):
     return name.startswith(".") and ".new-" in name
 
 
-if where.startswith("fsync:"):          # fsync number k: files 1..k-1 written and synced, file k written
+if os.environ.get("SYNCGEN_TEST_NO_EXCHANGE"):   # a system without renameat2: the two-rename fallback
+    cg._exchange = lambda a, b: False
+
+if where.startswith("fsync:"):          # fsync number k of a file: files 1..k-1 written and synced, file k written
+    import stat
     k, count, real_fsync = int(where.split(":")[1]), [0], os.fsync
 
     def fsync(fd):
-        count[0] += 1
-        if count[0] == k:
-            die()
+        if stat.S_ISREG(os.fstat(fd).st_mode):
+            count[0] += 1
+            if count[0] == k:
+                die()
         return real_fsync(fd)
     cg.os.fsync = fsync
+elif where == "between_renames":        # fallback: the previous output moved aside, the new one not in yet
+    real_rename = os.rename
+
+    def rename(a, b, *args, **kw):
+        result = real_rename(a, b, *args, **kw)
+        if ".old-" in Path(os.fsdecode(b)).name:
+            die()
+        return result
+    cg.os.rename = rename
 elif where == "before_swap":            # every file written and synced, nothing swapped in yet
     real_rename = os.rename
 
@@ -118,10 +132,11 @@ def assert_complete(folder: Path) -> None:
         assert hashlib.sha256(files[fname]).hexdigest() == digest, fname
 
 
-def strays(out: Path) -> list[str]:
-    """Entries of `out` besides the target; only temporary `.<name>.new-*` siblings are allowed."""
+def strays(out: Path, allow_old: bool = False) -> list[str]:
+    """Entries of `out` besides the target; only temporary `.<name>.new-*` siblings are allowed
+    (and `.<name>.old-*` with allow_old)."""
     other = sorted(p.name for p in out.iterdir() if p.name != NAME)
-    bad = [n for n in other if not re.fullmatch(rf"\.{NAME}\.new-\w+", n)]
+    bad = [n for n in other if not re.fullmatch(rf"\.{NAME}\.{'(new|old)' if allow_old else 'new'}-\w+", n)]
     assert not bad, f"unexpected entries next to the build: {bad}"
     return other
 
@@ -204,6 +219,34 @@ def test_killed_first_build_leaves_no_partial_folder(specs, point, tmp_path):
     r = syncgen_build(specs["new"], out, env)
     assert r.returncode == 0, r.stderr
     assert contents(target) == specs["expected"]["new"]
+
+
+def test_kill_between_the_fallback_renames_loses_nothing(specs, tmp_path):
+    """Where RENAME_EXCHANGE is missing, a kill between the two renames leaves the previous output
+    only as `.<name>.old-*`. The next build puts it back before anything else, so that build, killed
+    too, still leaves the previous output whole; the build after that succeeds."""
+    out, env = tmp_path / "out", _env(tmp_path / "tmp")
+    fallback = {**env, "SYNCGEN_TEST_NO_EXCHANGE": "1"}
+    assert syncgen_build(specs["old"], out, env).returncode == 0
+    r = killed_build(specs["wrapper"], "between_renames", specs["new"], out, fallback)
+    assert r.returncode == -signal.SIGKILL, r.stdout + r.stderr
+    assert not (out / NAME).exists()
+    assert any(n.startswith(f".{NAME}.old-") for n in strays(out, allow_old=True))
+    r = killed_build(specs["wrapper"], "fsync:1", specs["new"], out, fallback)
+    assert r.returncode == -signal.SIGKILL, r.stdout + r.stderr
+    assert contents(out / NAME) == specs["expected"]["old"]
+    r = syncgen_build(specs["new"], out, env)
+    assert r.returncode == 0, r.stderr
+    assert contents(out / NAME) == specs["expected"]["new"]
+    assert strays(out) == []
+
+
+def test_unwritable_out_folder_is_an_environment_problem(specs, tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    r = syncgen_build(specs["new"], blocker / "out", _env(tmp_path / "tmp"))
+    assert r.returncode == 3, r.stderr
+    assert "cannot write the build into" in r.stderr and "Traceback" not in r.stderr
 
 
 def test_concurrent_builds_into_one_folder(specs, tmp_path):
