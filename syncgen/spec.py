@@ -485,6 +485,9 @@ def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
         path = f"simulation.events[{i}]"
         e = _Map(ctx, item, path, ("at", "axis", "tracking"))
         at = _number(ctx, e.required("at"), f"{path}.at", ge=0)
+        if at > duration:
+            raise ctx.error(f"{path}.at", f"{at:g} s is after the end of the simulation "
+                            f"(simulation.duration {duration:g} s): the event would never happen")
         axis = e.required("axis")
         if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
             raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {_fmt(axis)}")
