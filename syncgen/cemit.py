@@ -78,9 +78,9 @@ def carried_inputs(fun: ca.Function, output: int, real: str = "double") -> list[
 
     True for element (i, k) when the value flows into some element of that output along a path of
     operators that carry non-finiteness (`_CARRY_ALL`, a division's numerator, the base of a
-    positive constant power, positive as written in `real`), whatever the other inputs are. The wrapper need not test such an
-    input for finiteness itself: testing the output catches it. A conservative analysis: False
-    means only that no such path was proved.
+    constant power that is positive as written in `real`), whatever the other inputs are. The
+    wrapper need not test such an input for finiteness itself: testing the output catches it. A
+    conservative analysis: False means only that no such path was proved.
     """
     sets: dict[int, int] = {}                  # register -> bit set of the input elements it carries
     offset = [0]

@@ -549,7 +549,7 @@ def _read_acceptance(ctx: _Ctx, value, sim: Simulation, axes, task: bool) -> Acc
                             f"reference, and simulation.reference.type is {sim.reference.type!r}")
         start = sim.initial_position or (0.0,) * len(axes)
         for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
-            if not task and r == q0:
+            if r == q0 and not task:         # task modes: e(0) = h(q0) - ref, known only after design
                 raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
                                 f"({r:g}): with no initial error there is no settling time to measure "
                                 f"(simulation.reference.value[{k}])")
