@@ -11,9 +11,10 @@ from .model import Spec
 from .verify import Report, verify as _verify
 
 
-def build(spec: Spec, out_dir: str | Path = "generated") -> Path:
-    """Design `spec` and write its C (atomically) to out_dir/<name>/. Returns that folder."""
-    return codegen.write(codegen.render(design(spec)), Path(out_dir), spec.name)
+def build(spec: Spec, out_dir: str | Path = "generated", on_wait=None) -> Path:
+    """Design `spec` and write its C (atomically) to out_dir/<name>/. Returns that folder.
+    `on_wait()` is called if another build into out_dir has to finish first."""
+    return codegen.write(codegen.render(design(spec)), Path(out_dir), spec.name, on_wait=on_wait)
 
 
 def check_build(spec: Spec, out_dir: str | Path = "generated") -> list[str]:

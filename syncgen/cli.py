@@ -59,7 +59,9 @@ def build(spec: Path, out_dir: Path, check: bool) -> None:
             sys.exit(1)
         click.echo(f"up to date: {out_dir / s.name}")
         return
-    target = _run(False, lambda: api.build(s, out_dir))
+    def waiting() -> None:
+        click.echo(f"syncgen: waiting for another build into {out_dir} to finish", err=True)
+    target = _run(False, lambda: api.build(s, out_dir, on_wait=waiting))
     manifest = json.loads((target / "manifest.json").read_text())
     click.echo(f"wrote {target}/ ({', '.join(sorted(manifest['files']) + ['manifest.json'])})")
     click.echo(f"step: {manifest['step_operations']} arithmetic operations, "

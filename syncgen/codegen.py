@@ -227,9 +227,10 @@ def _fsync_dir(path: Path) -> None:
 
 
 @contextlib.contextmanager
-def _locked(out_dir: Path) -> Iterator[bool]:
-    """Hold an exclusive advisory lock on out_dir, so builds into one folder run one at a time.
-    Yields whether the lock is held (False where the system or file system cannot lock a folder)."""
+def _locked(out_dir: Path, on_wait=None) -> Iterator[bool]:
+    """Hold an exclusive advisory lock on out_dir, so builds into one folder run one at a time;
+    `on_wait()` is called if another build holds it. Yields whether the lock is held (False where
+    the system or file system cannot lock a folder)."""
     try:
         import fcntl
         fd = os.open(out_dir, os.O_RDONLY)
@@ -238,7 +239,12 @@ def _locked(out_dir: Path) -> Iterator[bool]:
         return
     try:
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                if on_wait is not None:
+                    on_wait()
+                fcntl.flock(fd, fcntl.LOCK_EX)
         except OSError as exc:
             if exc.errno not in _UNSUPPORTED:
                 raise
@@ -264,12 +270,13 @@ def _recover(out_dir: Path, target: Path) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
-def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
+def write(files: dict[str, bytes], out_dir: Path, name: str, on_wait=None) -> Path:
     """Write `files` as the folder out_dir/name, replacing any previous one atomically.
 
     The files go to a temporary sibling first; only when all are written and synced is it swapped
     into place, so a failure or a kill at any point leaves the previous output whole. Builds into
-    one folder take turns on a lock on it; each cleans up after a killed one."""
+    one folder take turns on a lock on it (`on_wait()` is called when this one has to wait); each
+    cleans up after a killed one."""
     out_dir = Path(out_dir)
     target = out_dir / name
     try:
@@ -277,7 +284,7 @@ def write(files: dict[str, bytes], out_dir: Path, name: str) -> Path:
         out_dir.mkdir(parents=True, exist_ok=True)
         if created:
             _fsync_dir(out_dir.parent)
-        with _locked(out_dir) as locked:
+        with _locked(out_dir, on_wait) as locked:
             if target.is_symlink():
                 raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does "
                                    f"not follow links: remove it, or build into the folder it points to with -o")

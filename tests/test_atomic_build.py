@@ -279,13 +279,15 @@ def test_a_build_waits_for_the_folder_lock_before_it_sweeps(specs, tmp_path):
     try:
         fcntl.flock(fd, fcntl.LOCK_EX)
         proc = subprocess.Popen([sys.executable, "-m", "syncgen.cli", "build", str(specs["new"]), "-o", str(out)],
-                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         with pytest.raises(subprocess.TimeoutExpired):
             proc.wait(timeout=8)                  # design takes about a second; then it blocks on the lock
         assert live.is_dir() and not (out / NAME).exists()
     finally:
         os.close(fd)
     assert proc.wait(timeout=300) == 0
+    assert proc.stderr.read() == f"syncgen: waiting for another build into {out} to finish\n"
+    proc.stderr.close()
     assert not live.exists()
     assert contents(out / NAME) == specs["expected"]["new"]
 
