@@ -22,25 +22,7 @@
 
 static breal x[BNX], started[BNX], en[BN];
 
-void bench_dense_set(const breal *x0, const breal *started0, const breal *en0)
-{
-    int i;
-    for (i = 0; i < BNX; i++) {
-        x[i] = x0[i];
-        started[i] = started0[i];
-    }
-    for (i = 0; i < BN; i++) {
-        en[i] = en0[i];
-    }
-}
-
-void bench_dense_get(breal *x0)
-{
-    int i;
-    for (i = 0; i < BNX; i++) {
-        x0[i] = x[i];
-    }
-}
+BENCH_STATE_ACCESS(dense, x, started, en)
 
 static void matvec(const breal M[BN][BN], const breal *v, breal *out)
 {

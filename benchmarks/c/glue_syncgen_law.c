@@ -11,25 +11,7 @@
 static sg_state st;
 static volatile breal chk_sink;   /* keeps the kernel's chk output computed */
 
-void bench_sglaw_set(const breal *x, const breal *started, const breal *en)
-{
-    int i;
-    for (i = 0; i < BNX; i++) {
-        st.x[i] = x[i];
-        st.started[i] = started[i];
-    }
-    for (i = 0; i < BN; i++) {
-        st.enabled[i] = en[i];
-    }
-}
-
-void bench_sglaw_get(breal *x)
-{
-    int i;
-    for (i = 0; i < BNX; i++) {
-        x[i] = st.x[i];
-    }
-}
+BENCH_STATE_ACCESS(sglaw, st.x, st.started, st.enabled)
 
 int bench_sglaw_step(const breal *q, const breal *dq, const breal *ref, const breal *dref, breal *tau)
 {
