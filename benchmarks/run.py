@@ -24,18 +24,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import platform
-import resource
 import shutil
-import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import casadi as ca
@@ -49,61 +45,11 @@ sys.path.insert(0, str(HERE))
 import syncgen  # noqa: E402
 from syncgen import codegen, structure  # noqa: E402
 from syncgen.cemit import real_literal  # noqa: E402
-from syncgen.simulate import compile_sim  # noqa: E402
 from syncgen.toolchain import find_cc  # noqa: E402
 
-import numpy_loop  # noqa: E402
-
-FLAGS = ("-std=c99", "-O2", "-ffp-contract=off")
-IMPLS = ("sg", "sglaw", "cas", "casd", "dense")
-LABELS = {"sg": "syncgen step", "sglaw": "syncgen kernel", "cas": "CasADi codegen", "casd": "CasADi codegen, dense law",
-          "dense": "dense C"}
-TOLERANCE = {"double": 1e-9, "float": 1e-4}   # relative to the largest |value| of the step
-TORQUE_LIMIT = 2.0
-TARGETS = {"n4": 1.0, "n64": 0.5, "sim": 1000.0}
-
-
-def spec_text(n: int, mode: str, real: str) -> str:
-    """A spec with the paper's gains: n axes of inertia 1e-3, Hadamard T, C 250, K 6.5, L 2500, DOB 2500."""
-    axes = "\n".join(f"  - {{name: a{i}, inertia: 1.0e-3, torque_limit: {TORQUE_LIMIT}}}" for i in range(n))
-    coupling = "alpha: 0.8" if mode == "coupled_error" else "lambda: 0.8"
-    return f"""syncgen: 1
-name: sg
-description: benchmark, {n} axes, {mode}, {real}
-sample_time: 28.5e-6
-real: {real}
-axes:
-{axes}
-disturbance_observer: {{gain: 2500}}
-coupling: {{mode: {mode}, matrix: hadamard, {coupling}}}
-control:
-  C: 250
-  law: {{type: linear, K: 6.5}}
-  observer_gain: 2500
-"""
-
-
-@dataclass
-class Config:
-    mode: str
-    n: int
-    real: str
-    dir: Path
-    design: object = None
-    exe: Path | None = None
-    check: dict = field(default_factory=dict)
-    ns: dict = field(default_factory=dict)        # impl -> list of ns/step, one per repetition
-    ir: dict = field(default_factory=dict)        # impl -> instructions per step
-    error: str | None = None
-
-    @property
-    def key(self) -> str:
-        return f"{self.mode}_{self.n}_{self.real}"
-
-    @property
-    def nx(self) -> int:
-        return self.design.n_states
-
+from configs import FLAGS, IMPLS, TOLERANCE, TORQUE_LIMIT, Config, spec_text  # noqa: E402
+from report import report  # noqa: E402
+from sim_throughput import measure_sim  # noqa: E402
 
 # ------------------------------------------------------------------------------------------------ build
 
@@ -301,199 +247,6 @@ def count_instructions(cfg: Config, impl: str, steps: int, tmp: Path) -> tuple[C
             total = int(line.split()[1])
     out.unlink()
     return cfg, impl, total / steps
-
-
-def measure_sim(cc: str, reps: int, np_steps: int, tmp: Path, spec_path: Path) -> dict:
-    """Compiled validation simulation (wall time / its step count) against the numpy loop (per step)."""
-    d = syncgen.design(syncgen.load_spec(spec_path))
-    work = tmp / "sim"
-    work.mkdir()
-    exe = compile_sim(d, work, cc=cc)            # the project's own build of <name>_sim (strict flags, -O2)
-    csv = work / "trace.csv"
-    record_every = max(1, int(round(d.spec.simulation.record_interval / d.spec.sample_time)))
-    walls, np_walls, pair, cpus, np_cpus, cpu_pair, steps, result = [], [], [], [], [], [], None, None
-    numpy_loop.simulate(d, 50, record_every)             # warm (imports, caches)
-    for _ in range(reps):                                # interleaved: C run, numpy run
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        t0 = time.perf_counter()
-        proc = subprocess.run([str(exe), str(csv)], capture_output=True, text=True, check=True)
-        walls.append(time.perf_counter() - t0)
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpus.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
-        steps = json.loads(proc.stdout.strip().splitlines()[-1])["steps"]
-        t0, c0 = time.perf_counter(), time.process_time()
-        result = numpy_loop.simulate(d, np_steps, record_every)
-        np_walls.append(time.perf_counter() - t0)
-        np_cpus.append(time.process_time() - c0)
-        pair.append((steps / walls[-1]) / (np_steps / np_walls[-1]))
-        if cpus[-1] > 0:
-            cpu_pair.append((steps / cpus[-1]) / (np_steps / np_cpus[-1]))
-    wall = statistics.median(walls)
-    np_wall = statistics.median(np_walls)
-
-    # the numpy loop is the same closed loop: its recorded positions match the C simulation's CSV
-    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
-    n = d.spec.n
-    rows = result["rows"]
-    q_c = data[:len(rows), 1 + n:1 + 2 * n]
-    q_np = np.array([q for _, q in rows])
-    traj_err = float(np.max(np.abs(q_c - q_np)))
-    sim_rate = steps / wall
-    np_rate = np_steps / np_wall
-    return {"spec": spec_path.name, "steps": steps, "wall_s": wall, "walls": walls, "steps_per_s": sim_rate,
-            "ns_per_step": 1e9 * wall / steps, "numpy_steps": np_steps, "numpy_wall_s": np_wall,
-            "numpy_steps_per_s": np_rate, "numpy_us_per_step": 1e6 * np_wall / np_steps, "numpy_walls": np_walls,
-            "ratio": statistics.median(pair), "ratios": pair, "cpu_s": cpus, "numpy_cpu_s": np_cpus,
-            "cpu_ratio": statistics.median(cpu_pair) if cpu_pair else None,
-            "trajectory_max_abs_diff": traj_err, "trajectory_rows_compared": len(rows),
-            "trajectory_ok": traj_err <= 1e-12 * max(1.0, float(np.max(np.abs(q_c))))}
-
-
-# ------------------------------------------------------------------------------------------------ report
-
-def _fmt_ratio(r: float | None) -> str:
-    return "n/a" if r is None or not math.isfinite(r) else f"{r:.2f}x"
-
-
-def median_ns(cfg: Config, impl: str) -> float | None:
-    return statistics.median(cfg.ns[impl]) if cfg.ns.get(impl) else None
-
-
-def paired_ratio(cfg: Config, num: str, den: str) -> float | None:
-    """Median over the repetitions of num/den measured in the same repetition (back to back): robust
-    against the machine's load changing between repetitions."""
-    u, v = cfg.ns.get(num), cfg.ns.get(den)
-    if not u or not v:
-        return None
-    return statistics.median(a / b for a, b in zip(u, v))
-
-
-def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]:
-    out = []
-    out.append(f"## syncgen step benchmark ({meta['date']})\n")
-    out.append(f"{meta['machine']}; load average {meta['load_before']} before the run, {meta.get('load_after')} "
-               f"after; {meta['cc_version']}; flags `{' '.join(FLAGS)}`; CasADi {ca.__version__}; "
-               f"{meta['reps']} interleaved repetitions of ~{meta['ms']:g} ms per implementation "
-               f"({'thread CPU time' if meta['clock'] == 'cpu' else 'wall time'}), medians; "
-               f"instructions from callgrind over {meta['count_steps']} steps.\n")
-    out.append("Times in ns per step (median over the repetitions); time ratios are the median of the ratios "
-               "measured within each repetition (back to back); instructions per step (Ir) from callgrind. "
-               "a = syncgen `sg_step` (public API, with its finite checks), a' = syncgen kernel only "
-               "(`sg__law` + state copy), b = CasADi CodeGenerator `step` of the same design (+ state copy), "
-               "b0 = CasADi CodeGenerator of the law designed with dense matrix products (`syncgen.structure.dense()`, "
-               "+ state copy), c = hand-written dense C.\n")
-    head = ("| mode | real | n | a ns | a' ns | b ns | b0 ns | c ns | a/b | a'/b | a/b0 | a/c | a Ir | a' Ir | b Ir | "
-            "b0 Ir | c Ir | a/b Ir | a'/b Ir | a/b0 Ir | check (max rel err) |")
-    out.append(head)
-    out.append("|" + "|".join(["---"] * (head.count("|") - 1)) + "|")
-    ratios = {}
-    for cfg in cfgs:
-        if cfg.error and not cfg.ns:
-            out.append(f"| {cfg.mode} | {cfg.real} | {cfg.n} | {cfg.error.splitlines()[0][:80]} |")
-            continue
-        ns = {i: median_ns(cfg, i) for i in IMPLS}
-        ir = {i: cfg.ir.get(i) for i in IMPLS}
-
-        def r(u, v):
-            return u / v if u is not None and v else None
-
-        def t(num, den):
-            return paired_ratio(cfg, num, den)
-
-        chk = cfg.check.get("max_rel_error", {})
-        check_txt = (("ok " if cfg.check.get("passed") else "FAIL ")
-                     + f"{max(chk[i] for i in IMPLS):.1e}" if chk else "n/a")
-        fmt_ns = lambda v: "n/a" if v is None else f"{v:.1f}"          # noqa: E731
-        fmt_ir = lambda v: "n/a" if v is None else f"{v:.0f}"          # noqa: E731
-        out.append(f"| {cfg.mode} | {cfg.real} | {cfg.n} | {fmt_ns(ns['sg'])} | {fmt_ns(ns['sglaw'])} | "
-                   f"{fmt_ns(ns['cas'])} | {fmt_ns(ns['casd'])} | {fmt_ns(ns['dense'])} | {_fmt_ratio(t('sg', 'cas'))} | "
-                   f"{_fmt_ratio(t('sglaw', 'cas'))} | {_fmt_ratio(t('sg', 'casd'))} | {_fmt_ratio(t('sg', 'dense'))} | "
-                   f"{fmt_ir(ir['sg'])} | {fmt_ir(ir['sglaw'])} | {fmt_ir(ir['cas'])} | {fmt_ir(ir['casd'])} | "
-                   f"{fmt_ir(ir['dense'])} | {_fmt_ratio(r(ir['sg'], ir['cas']))} | "
-                   f"{_fmt_ratio(r(ir['sglaw'], ir['cas']))} | {_fmt_ratio(r(ir['sg'], ir['casd']))} | {check_txt} |")
-        ratios[cfg.key] = {"time": t("sg", "cas"), "time_kernel": t("sglaw", "cas"),
-                           "ir": r(ir["sg"], ir["cas"]), "ir_kernel": r(ir["sglaw"], ir["cas"]),
-                           "time_vs_casd": t("sg", "casd"), "time_kernel_vs_casd": t("sglaw", "casd"),
-                           "ir_vs_casd": r(ir["sg"], ir["casd"]), "ir_kernel_vs_casd": r(ir["sglaw"], ir["casd"]),
-                           "time_vs_dense": t("sg", "dense"), "ir_vs_dense": r(ir["sg"], ir["dense"])}
-    out.append("")
-    checked = [c for c in cfgs if c.check]
-    if checked:
-        sat = [c.check["saturated_fraction"] for c in checked]
-        worst = {real: max((max(c.check["max_rel_error"][i] for i in IMPLS) for c in checked if c.real == real),
-                           default=None) for real in ("double", "float")}
-        out.append("Check before timing: 4 cases x 3 steps (fresh start, running, mixed started/enabled flags, "
-                   f"saturation; {min(sat):.0%}-{max(sat):.0%} of the torques saturated) against d.step evaluated "
-                   "by CasADi in double; error = max |difference| / max |reference| over tau and the next state; "
-                   + "; ".join(f"{real}: worst {w:.1e} (tolerance {TOLERANCE[real]:g})" for real, w in worst.items()
-                               if w is not None) + ".\n")
-    spread = []
-    for cfg in cfgs:
-        for impl in IMPLS:
-            v = cfg.ns.get(impl)
-            if v and len(v) > 1:
-                spread.append((max(v) - min(v)) / statistics.median(v))
-    quart = []
-    for cfg in cfgs:
-        if cfg.ns.get("sg") and cfg.ns.get("cas") and len(cfg.ns["sg"]) >= 4:
-            q1, _, q3 = statistics.quantiles([a / b for a, b in zip(cfg.ns["sg"], cfg.ns["cas"])], n=4)
-            quart.append((q3 - q1) / paired_ratio(cfg, "sg", "cas"))
-    if spread:
-        out.append(f"Noise: spread (max-min)/median of the absolute times per cell: median {statistics.median(spread):.0%}, "
-                   f"worst {max(spread):.0%}"
-                   + (f"; interquartile range of the paired a/b ratios relative to their median: median "
-                      f"{statistics.median(quart):.0%}, worst {max(quart):.0%}" if quart else "") + ".\n")
-
-    if sim:
-        out.append("### Validation simulation throughput\n")
-        out.append("C run and numpy run alternate; C / numpy is the median of the per-pair ratios; the C wall "
-                   "time is the whole process (start, CSV output of every recorded row, JSON summary).\n")
-        out.append("| simulation | steps | wall (median) | steps/s | ns/step | numpy loop steps/s | numpy us/step | "
-                   "C / numpy (wall) | C / numpy (CPU time) | trajectory check |")
-        out.append("|---|---|---|---|---|---|---|---|---|---|")
-        out.append(f"| `{sim['spec']}` compiled `_sim` vs numpy_loop.py | {sim['steps']} | {sim['wall_s'] * 1e3:.1f} ms "
-                   f"| {sim['steps_per_s']:.3g} | {sim['ns_per_step']:.0f} | {sim['numpy_steps_per_s']:.3g} | "
-                   f"{sim['numpy_us_per_step']:.1f} | {sim['ratio']:.0f}x | "
-                   f"{'n/a' if sim['cpu_ratio'] is None else format(sim['cpu_ratio'], '.0f') + 'x'} | "
-                   f"{'ok' if sim['trajectory_ok'] else 'MISMATCH'}: max abs q diff "
-                   f"{sim['trajectory_max_abs_diff']:.1e} rad over {sim['trajectory_rows_compared']} rows |")
-        out.append("")
-
-    out.append("### Targets (issue 7)\n")
-    verdicts = {}
-
-    def target_rows(n, limit, label, suffix, against):
-        rows = [(k, v) for k, v in ratios.items() if k.split("_")[-2] == str(n)]
-        if not rows:
-            out.append(f"- {label} {against}: not measured in this run")
-            return
-        for k, v in rows:
-            tm = v["time" + suffix]
-            ok = tm is not None and tm <= limit
-            verdicts[f"{label} {against}:{k}"] = ok
-            close = tm is not None and abs(tm - limit) <= 0.02 * limit
-            f3 = lambda x: "n/a" if x is None else f"{x:.3f}x"          # noqa: E731
-            out.append(f"- {label} {against}, {k.replace('_', ' ')}: time {f3(tm)} "
-                       f"(kernel only {f3(v['time_kernel' + suffix])}), instructions {f3(v['ir' + suffix])} "
-                       f"(kernel only {f3(v['ir_kernel' + suffix])}) -> {'reached' if ok else 'NOT reached'}"
-                       + (" (within 2% of the target: inside the measurement noise)" if close else ""))
-
-    for suffix, against in (("", "(b: CasADi CodeGenerator of the same design d.step)"),
-                            ("_vs_casd", "(b0: CasADi CodeGenerator of the law with dense matrix products)")):
-        target_rows(4, TARGETS["n4"], f"generated / CasADi at n=4 (target <= {TARGETS['n4']:g}x)", suffix, against)
-        target_rows(64, TARGETS["n64"], f"generated / CasADi at n=64 Hadamard (target <= {TARGETS['n64']:g}x)",
-                    suffix, against)
-    if sim:
-        ok = sim["ratio"] >= TARGETS["sim"]
-        verdicts["sim"] = ok
-        out.append(f"- simulation / numpy (target >= {TARGETS['sim']:g}x): {sim['ratio']:.0f}x -> "
-                   f"{'reached' if ok else 'NOT reached'}")
-    out.append("")
-    results = {"meta": meta, "configs": [
-        {"mode": c.mode, "n": c.n, "real": c.real, "ns_per_step_reps": c.ns, "ns_per_step_median":
-         {i: median_ns(c, i) for i in IMPLS if c.ns.get(i)}, "instructions_per_step": c.ir, "check": c.check,
-         "error": c.error} for c in cfgs], "ratios": ratios, "simulation": sim, "verdicts": verdicts}
-    return "\n".join(out), results
 
 
 # ------------------------------------------------------------------------------------------------ main

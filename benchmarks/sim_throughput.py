@@ -1,0 +1,64 @@
+"""The validation simulation's throughput: the compiled `<name>_sim` against the numpy loop of the
+same controller and plant (numpy_loop.py), run alternately, and the check that both trajectories agree."""
+
+from __future__ import annotations
+
+import json
+import resource
+import statistics
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+import syncgen
+from syncgen.simulate import compile_sim
+
+import numpy_loop
+
+
+def measure_sim(cc: str, reps: int, np_steps: int, tmp: Path, spec_path: Path) -> dict:
+    """Compiled validation simulation (wall time / its step count) against the numpy loop (per step)."""
+    d = syncgen.design(syncgen.load_spec(spec_path))
+    work = tmp / "sim"
+    work.mkdir()
+    exe = compile_sim(d, work, cc=cc)            # the project's own build of <name>_sim (strict flags, -O2)
+    csv = work / "trace.csv"
+    record_every = max(1, int(round(d.spec.simulation.record_interval / d.spec.sample_time)))
+    walls, np_walls, pair, cpus, np_cpus, cpu_pair, steps, result = [], [], [], [], [], [], None, None
+    numpy_loop.simulate(d, 50, record_every)             # warm (imports, caches)
+    for _ in range(reps):                                # interleaved: C run, numpy run
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        t0 = time.perf_counter()
+        proc = subprocess.run([str(exe), str(csv)], capture_output=True, text=True, check=True)
+        walls.append(time.perf_counter() - t0)
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpus.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+        steps = json.loads(proc.stdout.strip().splitlines()[-1])["steps"]
+        t0, c0 = time.perf_counter(), time.process_time()
+        result = numpy_loop.simulate(d, np_steps, record_every)
+        np_walls.append(time.perf_counter() - t0)
+        np_cpus.append(time.process_time() - c0)
+        pair.append((steps / walls[-1]) / (np_steps / np_walls[-1]))
+        if cpus[-1] > 0:
+            cpu_pair.append((steps / cpus[-1]) / (np_steps / np_cpus[-1]))
+    wall = statistics.median(walls)
+    np_wall = statistics.median(np_walls)
+
+    # the numpy loop is the same closed loop: its recorded positions match the C simulation's CSV
+    data = np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2)
+    n = d.spec.n
+    rows = result["rows"]
+    q_c = data[:len(rows), 1 + n:1 + 2 * n]
+    q_np = np.array([q for _, q in rows])
+    traj_err = float(np.max(np.abs(q_c - q_np)))
+    sim_rate = steps / wall
+    np_rate = np_steps / np_wall
+    return {"spec": spec_path.name, "steps": steps, "wall_s": wall, "walls": walls, "steps_per_s": sim_rate,
+            "ns_per_step": 1e9 * wall / steps, "numpy_steps": np_steps, "numpy_wall_s": np_wall,
+            "numpy_steps_per_s": np_rate, "numpy_us_per_step": 1e6 * np_wall / np_steps, "numpy_walls": np_walls,
+            "ratio": statistics.median(pair), "ratios": pair, "cpu_s": cpus, "numpy_cpu_s": np_cpus,
+            "cpu_ratio": statistics.median(cpu_pair) if cpu_pair else None,
+            "trajectory_max_abs_diff": traj_err, "trajectory_rows_compared": len(rows),
+            "trajectory_ok": traj_err <= 1e-12 * max(1.0, float(np.max(np.abs(q_c))))}
