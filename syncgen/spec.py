@@ -12,152 +12,18 @@ import dataclasses
 import difflib
 import hashlib
 import math
-import re
 from pathlib import Path
 
 from .errors import SpecError
 from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis, ConvergenceLaw, Coupling,  # noqa: F401
                     Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec, StepDisturbance, Task,
-                    Uncertainty, nearest_line)   # the model, re-exported: syncgen.spec.Mode etc. keep working
+                    Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working
+from .reader import Ctx, Map, choice, describe, identifier, number, short, vector
 from .yamlload import MAX_BYTES, load_yaml
 
 FORMAT_VERSION = 1
 MAX_AXES = 256
-# Magnitude of a controller parameter (the numbers that become constants of the generated C), unless 0:
-# beyond it a value is a unit mistake, and its reciprocal or powers overflow (float's range is 1e-38..3e38).
-PARAM_RANGE = (1e-12, 1e12)
 
-
-# ----------------------------------------------------------------------------------------------
-# reading
-
-_IDENT = re.compile(r"[A-Za-z][A-Za-z0-9_]*")     # used with fullmatch: `$` would let "q1\n" through
-C_KEYWORDS = frozenset("""auto break case char const continue default do double else enum extern float for goto
-if inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
-void volatile while _Bool _Complex _Imaginary bool true false NULL main errno assert math""".split())
-MAX_IDENT = 31
-
-
-class _Ctx:
-    def __init__(self, lines: dict[str, int], source: str):
-        self.lines = lines
-        self.source = source
-
-    def error(self, path: str, message: str) -> SpecError:
-        return SpecError(message, path=path, line=nearest_line(self.lines, path), source=self.source)
-
-
-def _fmt(value) -> str:
-    if isinstance(value, str):
-        return repr(value) if len(value) < 60 else repr(value[:57] + "...")
-    text = repr(value)
-    return text if len(text) < 60 else text[:57] + "..."
-
-
-class _Map:
-    """A YAML mapping being read: take keys one by one, then `done()` rejects the rest."""
-
-    def __init__(self, ctx: _Ctx, value, path: str, allowed: tuple[str, ...]):
-        if not isinstance(value, dict):
-            raise ctx.error(path or "(document)", f"must be a mapping of keys, got {_kind(value)}")
-        self.ctx, self.value, self.path, self.allowed = ctx, value, path, allowed
-        for key in value:
-            if key not in allowed:
-                near = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-                hint = f"; did you mean {near[0]!r}?" if near else f"; allowed keys: {', '.join(allowed)}"
-                raise ctx.error(self.sub(key), f"unknown key {_fmt(str(key))}{hint}")
-
-    def sub(self, key) -> str:
-        return f"{self.path}.{key}" if self.path else str(key)
-
-    def has(self, key: str) -> bool:
-        return key in self.value
-
-    def get(self, key: str, default=None):
-        return self.value.get(key, default)
-
-    def optional(self, key: str, default):
-        """The value, or `default` when the key is absent or null (but not when it is 0, [] or '')."""
-        value = self.value.get(key)
-        return default if value is None else value
-
-    def required(self, key: str):
-        if key not in self.value or self.value[key] is None:
-            raise self.ctx.error(self.sub(key), "is required")
-        return self.value[key]
-
-
-def _kind(value) -> str:
-    if value is None:
-        return "nothing (null)"
-    if isinstance(value, bool):
-        return f"a boolean ({value})"
-    if isinstance(value, (int, float)):
-        return f"a number ({value})"
-    if isinstance(value, str):
-        return f"a string ({_fmt(value)})"
-    if isinstance(value, list):
-        return "a list"
-    if isinstance(value, dict):
-        return "a mapping"
-    return type(value).__name__
-
-
-def _number(ctx: _Ctx, value, path: str, *, gt: float | None = None, ge: float | None = None,
-            lt: float | None = None, le: float | None = None, param: bool = False) -> float:
-    """A finite number within the bounds. `param`: a controller parameter, which becomes a constant
-    of the generated C: unless 0, its magnitude must lie within PARAM_RANGE."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ctx.error(path, f"must be a number, got {_kind(value)}")
-    try:
-        value = float(value)
-    except OverflowError:               # an integer beyond the range of a double
-        value = math.copysign(math.inf, value)
-    if not math.isfinite(value):
-        raise ctx.error(path, f"must be a finite number, got {value}")
-    if param and value != 0 and not PARAM_RANGE[0] <= abs(value) <= PARAM_RANGE[1]:
-        raise ctx.error(path, f"magnitude must lie within {PARAM_RANGE[0]:g} to {PARAM_RANGE[1]:g} (SI units), "
-                              f"got {value:g}")
-    if gt is not None and not value > gt:
-        raise ctx.error(path, f"must be > {gt:g}, got {value:g}")
-    if ge is not None and not value >= ge:
-        raise ctx.error(path, f"must be >= {ge:g}, got {value:g}")
-    if lt is not None and not value < lt:
-        raise ctx.error(path, f"must be < {lt:g}, got {value:g}")
-    if le is not None and not value <= le:
-        raise ctx.error(path, f"must be <= {le:g}, got {value:g}")
-    return value
-
-
-def _vector(ctx: _Ctx, value, path: str, n: int, **bounds) -> tuple[float, ...]:
-    """A scalar (broadcast to n) or a list of exactly n numbers."""
-    if isinstance(value, list):
-        if len(value) != n:
-            raise ctx.error(path, f"must be a scalar or a list of {n} numbers (one per axis), got {len(value)}")
-        return tuple(_number(ctx, v, f"{path}[{i}]", **bounds) for i, v in enumerate(value))
-    return (_number(ctx, value, path, **bounds),) * n
-
-
-def _identifier(ctx: _Ctx, value, path: str) -> str:
-    if not isinstance(value, str):
-        raise ctx.error(path, f"must be a name (a C identifier), got {_kind(value)}")
-    if not _IDENT.fullmatch(value):
-        raise ctx.error(path, f"must be a C identifier (a letter, then letters, digits or _), got {_fmt(value)}")
-    if len(value) > MAX_IDENT:
-        raise ctx.error(path, f"must be at most {MAX_IDENT} characters, got {len(value)}")
-    if value in C_KEYWORDS:
-        raise ctx.error(path, f"{value!r} is a C keyword or reserved name")
-    return value
-
-
-def _choice(ctx: _Ctx, value, path: str, choices) -> str:
-    if not isinstance(value, str) or value not in choices:
-        got = _fmt(value) if isinstance(value, str) else _kind(value)
-        raise ctx.error(path, f"must be one of {', '.join(choices)}; got {got}")
-    return value
-
-
-# ----------------------------------------------------------------------------------------------
 
 def load(path: str | Path) -> Spec:
     """Read and validate the spec file at `path`."""
@@ -177,7 +43,7 @@ def loads(data: bytes | str, source: str = "<spec>") -> Spec:
     if isinstance(data, str):
         data = data.encode("utf-8")
     tree, lines = load_yaml(data, source)
-    ctx = _Ctx(lines, source)
+    ctx = Ctx(lines, source)
     sha = hashlib.sha256(data).hexdigest()
     problem = schema_problem(tree)
     if problem is not None:
@@ -213,29 +79,29 @@ def schema_problem(tree) -> tuple[str, str] | None:
     return path or "(document)", f"does not match the spec schema: {error.message}"
 
 
-def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
-    top = _Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
+def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
+    top = Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
                                "disturbance_observer", "coupling", "task", "control", "simulation",
                                "acceptance"))
     version = top.required("syncgen")
     if isinstance(version, bool) or version != FORMAT_VERSION:
-        raise ctx.error("syncgen", f"spec format version {_fmt(version)} is not known to this syncgen "
+        raise ctx.error("syncgen", f"spec format version {short(version)} is not known to this syncgen "
                                    f"(it reads version {FORMAT_VERSION})")
-    name = _identifier(ctx, top.required("name"), "name")
+    name = identifier(ctx, top.required("name"), "name")
     description = top.optional("description", "")
     if not isinstance(description, str):
-        raise ctx.error("description", f"must be text, got {_kind(description)}")
+        raise ctx.error("description", f"must be text, got {describe(description)}")
     if len(description) > 4000:
         raise ctx.error("description", "must be at most 4000 characters")
-    sample_time = _number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0, param=True)
-    real = _choice(ctx, top.get("real", "double"), "real", ("double", "float"))
+    sample_time = number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0, param=True)
+    real = choice(ctx, top.get("real", "double"), "real", ("double", "float"))
 
     axes = _read_axes(ctx, top.required("axes"))
     n = len(axes)
     dob = None
     if top.get("disturbance_observer") is not None:
-        m = _Map(ctx, top.get("disturbance_observer"), "disturbance_observer", ("gain",))
-        dob = _vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0, param=True)
+        m = Map(ctx, top.get("disturbance_observer"), "disturbance_observer", ("gain",))
+        dob = vector(ctx, m.required("gain"), "disturbance_observer.gain", n, gt=0, param=True)
 
     coupling = _read_coupling(ctx, top.required("coupling"), n)
     task = None
@@ -244,7 +110,7 @@ def _read_spec(ctx: _Ctx, tree, sha: str) -> Spec:
     elif top.has("task"):
         raise ctx.error("task", f"applies only to the task modes, not to mode {coupling.mode.value!r}")
 
-    control_map = _Map(ctx, top.required("control"), "control", ("C", "law", "observer_gain", "sync"))
+    control_map = Map(ctx, top.required("control"), "control", ("C", "law", "observer_gain", "sync"))
     control = _read_loop(ctx, control_map.value, "control", n, defaults=None, allow_sync=True)
     sync = None
     if coupling.mode is Mode.COUPLED_CONTROL:
@@ -269,9 +135,9 @@ MAX_TASK_AXES = 6       # J(q)^-1 is generated symbolically: a task controller h
 TASK_FUNCTIONS = frozenset(("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "abs"))
 
 
-def _read_task(ctx: _Ctx, value, axes) -> Task:
+def _read_task(ctx: Ctx, value, axes) -> Task:
     n = len(axes)
-    m = _Map(ctx, value, "task", ("h", "matrix", "constants", "domain"))
+    m = Map(ctx, value, "task", ("h", "matrix", "constants", "domain"))
     if n > MAX_TASK_AXES:
         raise ctx.error("axes", f"the task modes support at most {MAX_TASK_AXES} axes, got {n}")
     if m.has("h") == m.has("matrix"):
@@ -283,22 +149,22 @@ def _read_task(ctx: _Ctx, value, axes) -> Task:
     constants = []
     raw = m.optional("constants", {})
     if not isinstance(raw, dict):
-        raise ctx.error("task.constants", f"must be a mapping of names to numbers, got {_kind(raw)}")
+        raise ctx.error("task.constants", f"must be a mapping of names to numbers, got {describe(raw)}")
     for key, val in raw.items():
         path = f"task.constants.{key}"
-        _identifier(ctx, key, path)
+        identifier(ctx, key, path)
         if key in names or key in TASK_FUNCTIONS:
             raise ctx.error(path, f"{key!r} is already {'an axis name' if key in names else 'a function'}")
-        constants.append((key, _number(ctx, val, path)))
+        constants.append((key, number(ctx, val, path)))
     h = matrix = None
     if m.has("h"):
         raw_h = m.required("h")
         if not isinstance(raw_h, list) or len(raw_h) != n:
-            got = f"{len(raw_h)} entries" if isinstance(raw_h, list) else _kind(raw_h)
+            got = f"{len(raw_h)} entries" if isinstance(raw_h, list) else describe(raw_h)
             raise ctx.error("task.h", f"must be a list of {n} expressions (one task coordinate per axis), got {got}")
         for i, item in enumerate(raw_h):
             if not isinstance(item, str):
-                raise ctx.error(f"task.h[{i}]", f"must be an expression string, got {_kind(item)}")
+                raise ctx.error(f"task.h[{i}]", f"must be an expression string, got {describe(item)}")
         h = tuple(raw_h)
     else:
         if m.has("constants"):
@@ -309,16 +175,16 @@ def _read_task(ctx: _Ctx, value, axes) -> Task:
     domain = [(-math.inf, math.inf)] * n
     raw_domain = m.optional("domain", {})
     if not isinstance(raw_domain, dict):
-        raise ctx.error("task.domain", f"must be a mapping of axis names to [low, high], got {_kind(raw_domain)}")
+        raise ctx.error("task.domain", f"must be a mapping of axis names to [low, high], got {describe(raw_domain)}")
     for key, pair in raw_domain.items():
         path = f"task.domain.{key}"
         if key not in names:
             near = difflib.get_close_matches(str(key), names, n=1, cutoff=0.6)
-            raise ctx.error(path, f"{_fmt(str(key))} is not an axis name" + (f"; did you mean {near[0]!r}?" if near else
+            raise ctx.error(path, f"{short(str(key))} is not an axis name" + (f"; did you mean {near[0]!r}?" if near else
                                                                            f"; axes: {', '.join(names)}"))
         if not isinstance(pair, list) or len(pair) != 2:
-            raise ctx.error(path, f"must be a range [low, high], got {_kind(pair)}")
-        lo, hi = _number(ctx, pair[0], f"{path}[0]", param=True), _number(ctx, pair[1], f"{path}[1]", param=True)
+            raise ctx.error(path, f"must be a range [low, high], got {describe(pair)}")
+        lo, hi = number(ctx, pair[0], f"{path}[0]", param=True), number(ctx, pair[1], f"{path}[1]", param=True)
         if not lo < hi:
             raise ctx.error(path, f"must be [low, high] with low < high, got [{lo:g}, {hi:g}]")
         domain[names.index(key)] = (lo, hi)
@@ -330,30 +196,30 @@ def _read_task(ctx: _Ctx, value, axes) -> Task:
     return Task(h, matrix, tuple(constants), tuple(domain))
 
 
-def _read_axes(ctx: _Ctx, value) -> tuple[Axis, ...]:
+def _read_axes(ctx: Ctx, value) -> tuple[Axis, ...]:
     if not isinstance(value, list):
-        raise ctx.error("axes", f"must be a list of axes, got {_kind(value)}")
+        raise ctx.error("axes", f"must be a list of axes, got {describe(value)}")
     if not 1 <= len(value) <= MAX_AXES:
         raise ctx.error("axes", f"must hold 1 to {MAX_AXES} axes, got {len(value)}")
     axes, seen = [], {}
     for i, item in enumerate(value):
         path = f"axes[{i}]"
-        m = _Map(ctx, item, path, ("name", "inertia", "torque_limit"))
-        name = _identifier(ctx, m.required("name"), f"{path}.name")
+        m = Map(ctx, item, path, ("name", "inertia", "torque_limit"))
+        name = identifier(ctx, m.required("name"), f"{path}.name")
         if name in seen:
             raise ctx.error(f"{path}.name", f"{name!r} is already the name of axes[{seen[name]}]")
         seen[name] = i
-        inertia = _number(ctx, m.required("inertia"), f"{path}.inertia", gt=0, param=True)
+        inertia = number(ctx, m.required("inertia"), f"{path}.inertia", gt=0, param=True)
         limit = m.get("torque_limit")
         if limit is not None:
-            limit = _number(ctx, limit, f"{path}.torque_limit", gt=0, param=True)
+            limit = number(ctx, limit, f"{path}.torque_limit", gt=0, param=True)
         axes.append(Axis(name, inertia, limit))
     return tuple(axes)
 
 
-def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
-    m = _Map(ctx, value, "coupling", ("mode", "matrix", "alpha", "lambda", "formulation"))
-    mode = Mode(_choice(ctx, m.required("mode"), "coupling.mode", [x.value for x in Mode]))
+def _read_coupling(ctx: Ctx, value, n: int) -> Coupling:
+    m = Map(ctx, value, "coupling", ("mode", "matrix", "alpha", "lambda", "formulation"))
+    mode = Mode(choice(ctx, m.required("mode"), "coupling.mode", [x.value for x in Mode]))
     for key, modes in (("matrix", MATRIX_MODES), ("alpha", (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR)),
                        ("lambda", (Mode.COUPLED_CONTROL,)), ("formulation", (Mode.COUPLED_CONTROL,))):
         if m.has(key) and mode not in modes:
@@ -363,11 +229,11 @@ def _read_coupling(ctx: _Ctx, value, n: int) -> Coupling:
     if mode in MATRIX_MODES:
         matrix, matrix_name = _read_matrix(ctx, m.required("matrix"), "coupling.matrix", n)
     if mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
-        alpha = _vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0, param=True)
+        alpha = vector(ctx, m.required("alpha"), "coupling.alpha", n, gt=0, param=True)
     formulation = None
     if mode is Mode.COUPLED_CONTROL:
-        lam = _number(ctx, m.required("lambda"), "coupling.lambda", gt=0, param=True)
-        formulation = _choice(ctx, m.optional("formulation", "neutral_free"), "coupling.formulation",
+        lam = number(ctx, m.required("lambda"), "coupling.lambda", gt=0, param=True)
+        formulation = choice(ctx, m.optional("formulation", "neutral_free"), "coupling.formulation",
                               ("neutral_free", "paper"))
     return Coupling(mode, matrix, matrix_name, alpha, lam, formulation)
 
@@ -387,127 +253,127 @@ def named_matrix(name: str, n: int) -> tuple[tuple[float, ...], ...]:
     return tuple(tuple(r) for r in rows)
 
 
-def _read_matrix(ctx: _Ctx, value, path: str, n: int):
+def _read_matrix(ctx: Ctx, value, path: str, n: int):
     if isinstance(value, str):
         if value not in NAMED_MATRICES:
             raise ctx.error(path, f"must be one of {', '.join(NAMED_MATRICES)} or an explicit list of {n} rows; "
-                                  f"got {_fmt(value)}")
+                                  f"got {short(value)}")
         if value == "hadamard" and n & (n - 1):
             raise ctx.error(path, f"'hadamard' (Sylvester) needs a power-of-two number of axes, got {n}; "
                                   "use 'common_difference' or an explicit matrix")
         return named_matrix(value, n), value
     if not isinstance(value, list):
-        raise ctx.error(path, f"must be one of {', '.join(NAMED_MATRICES)} or a list of {n} rows, got {_kind(value)}")
+        raise ctx.error(path, f"must be one of {', '.join(NAMED_MATRICES)} or a list of {n} rows, got {describe(value)}")
     if len(value) != n:
         raise ctx.error(path, f"must have {n} rows (one per axis), got {len(value)}")
     rows = []
     for i, row in enumerate(value):
         if not isinstance(row, list) or len(row) != n:
-            got = f"{len(row)} entries" if isinstance(row, list) else _kind(row)
+            got = f"{len(row)} entries" if isinstance(row, list) else describe(row)
             raise ctx.error(f"{path}[{i}]", f"must be a row of {n} numbers, got {got}")
-        rows.append(tuple(_number(ctx, x, f"{path}[{i}][{j}]", param=True) for j, x in enumerate(row)))
+        rows.append(tuple(number(ctx, x, f"{path}[{i}][{j}]", param=True) for j, x in enumerate(row)))
     return tuple(rows), None
 
 
-def _read_law(ctx: _Ctx, value, path: str, n: int) -> ConvergenceLaw:
+def _read_law(ctx: Ctx, value, path: str, n: int) -> ConvergenceLaw:
     if not isinstance(value, dict):
-        raise ctx.error(path, f"must be a mapping such as {{type: linear, K: 6.5}}, got {_kind(value)}")
-    kind = Law(_choice(ctx, value.get("type"), f"{path}.type", [x.value for x in Law]))
+        raise ctx.error(path, f"must be a mapping such as {{type: linear, K: 6.5}}, got {describe(value)}")
+    kind = Law(choice(ctx, value.get("type"), f"{path}.type", [x.value for x in Law]))
     keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer"),
             Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer")}[kind]
-    m = _Map(ctx, value, path, keys)
+    m = Map(ctx, value, path, keys)
     gain_key = "U" if kind is Law.SLIDING else "K"
-    gain = _vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0, param=True)
+    gain = vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0, param=True)
     rho = None
     if kind is Law.FINITE_TIME:
-        rho = _number(ctx, m.required("rho"), f"{path}.rho", gt=0, lt=1)
+        rho = number(ctx, m.required("rho"), f"{path}.rho", gt=0, lt=1)
     layer = None
     if m.get("boundary_layer") is not None:
-        layer = _vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0, param=True)
+        layer = vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0, param=True)
     return ConvergenceLaw(kind, gain, rho, layer)
 
 
-def _read_loop(ctx: _Ctx, value, path: str, n: int, defaults: Loop | None, allow_sync: bool = False) -> Loop:
+def _read_loop(ctx: Ctx, value, path: str, n: int, defaults: Loop | None, allow_sync: bool = False) -> Loop:
     keys = ("C", "law", "observer_gain") + (("sync",) if allow_sync else ())
-    m = _Map(ctx, value, path, keys)
+    m = Map(ctx, value, path, keys)
 
     def pick(key, reader):
         if m.get(key) is not None or defaults is None:
             return reader(m.required(key))
         return getattr(defaults, key)
 
-    C = pick("C", lambda v: _vector(ctx, v, f"{path}.C", n, gt=0, param=True))
+    C = pick("C", lambda v: vector(ctx, v, f"{path}.C", n, gt=0, param=True))
     law = pick("law", lambda v: _read_law(ctx, v, f"{path}.law", n))
-    gain = pick("observer_gain", lambda v: _vector(ctx, v, f"{path}.observer_gain", n, gt=0, param=True))
+    gain = pick("observer_gain", lambda v: vector(ctx, v, f"{path}.observer_gain", n, gt=0, param=True))
     return Loop(C, law, gain)
 
 
-def _read_simulation(ctx: _Ctx, value, n: int, ts: float) -> Simulation:
-    m = _Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
+def _read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
+    m = Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
                                         "uncertainty", "initial_position"))
-    duration = _number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
+    duration = number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
     if duration / ts > 5e7:
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
-    p = _Map(ctx, m.optional("plant", {}), "simulation.plant",
+    p = Map(ctx, m.optional("plant", {}), "simulation.plant",
              ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
     step = None
     if p.get("step_disturbance") is not None:
-        s = _Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
-        step = StepDisturbance(_number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
-                               _vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
+        s = Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
+        step = StepDisturbance(number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
+                               vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
     plant = Plant(
-        inertia_scale=_vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0),
-        viscous=_vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
-        coulomb=_vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
-        coupling_stiffness=_number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
-        load=_vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
+        inertia_scale=vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0),
+        viscous=vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
+        coulomb=vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
+        coupling_stiffness=number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
+        load=vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
         step_disturbance=step)
 
     r = m.optional("reference", {"type": "constant", "value": 1.0})
     if not isinstance(r, dict):
-        raise ctx.error("simulation.reference", f"must be a mapping, got {_kind(r)}")
-    rtype = _choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
+        raise ctx.error("simulation.reference", f"must be a mapping, got {describe(r)}")
+    rtype = choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
     if rtype == "constant":
-        rm = _Map(ctx, r, "simulation.reference", ("type", "value"))
-        reference = Reference("constant", _vector(ctx, rm.required("value"), "simulation.reference.value", n), 0.0)
+        rm = Map(ctx, r, "simulation.reference", ("type", "value"))
+        reference = Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n), 0.0)
     else:
-        rm = _Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
-        reference = Reference("sine", _vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n),
-                              _number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
+        rm = Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
+        reference = Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n),
+                              number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
                                       lt=0.5 / ts),
-                              _vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n),
-                              _vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
+                              vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n),
+                              vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
     events = []
     raw_events = m.optional("events", [])
     if not isinstance(raw_events, list):
-        raise ctx.error("simulation.events", f"must be a list of events, got {_kind(raw_events)}")
+        raise ctx.error("simulation.events", f"must be a list of events, got {describe(raw_events)}")
     for i, item in enumerate(raw_events):
         path = f"simulation.events[{i}]"
-        e = _Map(ctx, item, path, ("at", "axis", "tracking"))
-        at = _number(ctx, e.required("at"), f"{path}.at", ge=0)
+        e = Map(ctx, item, path, ("at", "axis", "tracking"))
+        at = number(ctx, e.required("at"), f"{path}.at", ge=0)
         if at > duration:
             raise ctx.error(f"{path}.at", f"{at:g} s is after the end of the simulation "
                             f"(simulation.duration {duration:g} s): the event would never happen")
         axis = e.required("axis")
         if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
-            raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {_fmt(axis)}")
-        events.append(Event(at, axis, _choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
+            raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {short(axis)}")
+        events.append(Event(at, axis, choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
     events.sort(key=lambda ev: ev.at)
-    s = _Map(ctx, m.optional("sensors", {}), "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
+    s = Map(ctx, m.optional("sensors", {}), "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
     counts = s.get("encoder_counts_per_rad")
     if counts is not None:
-        counts = _number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)
-    velocity = _choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
-    bandwidth = _number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0)
+        counts = number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)
+    velocity = choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
+    bandwidth = number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0)
     if s.has("bandwidth") and velocity != "filtered_difference":
         raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
     default_record = max(ts, min(1e-3, duration / 5000.0))
-    record = _number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0)
+    record = number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0)
     if record < ts:
         raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
     if duration / record > 2e6:
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
-    initial = _vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n)
+    initial = vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n)
     return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
                       _read_uncertainty(ctx, m.optional("uncertainty", {})), initial)
 
@@ -516,8 +382,8 @@ UNCERTAIN = {"inertia_scale": {"gt": 0}, "viscous": {"ge": 0}, "coulomb": {"ge":
              "coupling_stiffness": {"ge": 0}, "load": {}, "step_torque": {}}
 
 
-def _read_uncertainty(ctx: _Ctx, value) -> Uncertainty:
-    m = _Map(ctx, value, "simulation.uncertainty", tuple(UNCERTAIN) + ("seed",))
+def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
+    m = Map(ctx, value, "simulation.uncertainty", tuple(UNCERTAIN) + ("seed",))
     ranges = []
     for key, bounds in UNCERTAIN.items():
         if m.get(key) is None:
@@ -525,22 +391,22 @@ def _read_uncertainty(ctx: _Ctx, value) -> Uncertainty:
         path = f"simulation.uncertainty.{key}"
         pair = m.get(key)
         if not isinstance(pair, list) or len(pair) != 2:
-            raise ctx.error(path, f"must be a range [low, high], got {_kind(pair)}")
-        lo = _number(ctx, pair[0], f"{path}[0]", **bounds)
-        hi = _number(ctx, pair[1], f"{path}[1]", **bounds)
+            raise ctx.error(path, f"must be a range [low, high], got {describe(pair)}")
+        lo = number(ctx, pair[0], f"{path}[0]", **bounds)
+        hi = number(ctx, pair[1], f"{path}[1]", **bounds)
         if hi < lo:
             raise ctx.error(path, f"must be [low, high] with low <= high, got [{lo:g}, {hi:g}]")
         ranges.append((key, lo, hi))
     seed = m.optional("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
-        raise ctx.error("simulation.uncertainty.seed", f"must be a whole number >= 0, got {_fmt(seed)}")
+        raise ctx.error("simulation.uncertainty.seed", f"must be a whole number >= 0, got {short(seed)}")
     return Uncertainty(tuple(ranges), seed)
 
 
-def _read_acceptance(ctx: _Ctx, value, sim: Simulation, axes, task: bool) -> Acceptance:
+def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool) -> Acceptance:
     keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
-    m = _Map(ctx, value, "acceptance", keys)
-    vals = [None if m.get(k) is None else _number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
+    m = Map(ctx, value, "acceptance", keys)
+    vals = [None if m.get(k) is None else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
     acc = Acceptance(*vals)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
