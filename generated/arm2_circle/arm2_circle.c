@@ -21,7 +21,7 @@
  * operations, 23 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
- * and infinity to finite values, so the wrapper tests chk for finiteness too.
+ * and infinity to finite values, so the wrapper tests chk (and xn) for finiteness, not tau.
  * e_z = h(q) - ref (G = J(q)); h = [l1*cos(q1) + l2*cos(q1 + q2); l1*sin(q1) + l2*sin(q1 + q2)] with l1 = 0.3, l2 = 0.25; tau_con = A_n G(q)^-1 (f_z - G dJ/dt dq); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
  * Numerics: the task error e = h(q) - ref is formed from h(q), computed from q in the real type.
  */
@@ -262,8 +262,8 @@ int arm2_circle_step(arm2_circle_state *s,
           arm2_circle__count_not_finite(ref, ARM2_CIRCLE_N_AXES) + arm2_circle__count_not_finite(dref, ARM2_CIRCLE_N_AXES);
     bad_inputs = bad;
     arm2_circle__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    bad += arm2_circle__count_not_finite(t, ARM2_CIRCLE_N_AXES) + arm2_circle__count_not_finite(xn, ARM2_CIRCLE_N_STATES) +
-           arm2_circle__count_not_finite(chk, 1);
+    /* tau needs no test of its own: a saturated torque is finite, and an unsaturated one is a term of chk */
+    bad += arm2_circle__count_not_finite(xn, ARM2_CIRCLE_N_STATES) + arm2_circle__count_not_finite(chk, 1);
     if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= ARM2_CIRCLE_REGULARITY_MIN))) {
         status = ARM2_CIRCLE_OUTSIDE_DOMAIN;
     }

@@ -21,7 +21,7 @@
  * operations, 49 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
- * and infinity to finite values, so the wrapper tests chk for finiteness too.
+ * and infinity to finite values, so the wrapper tests chk (and xn) for finiteness, not tau.
  * e_z = T (h(q) - ref) (G = T J(q)); h = [l1*cos(a1) + l2*cos(a1 + a2); l1*sin(a1) + l2*sin(a1 + a2); base + l1*cos(b1) + l2*cos(b1 + b2); l1*sin(b1) + l2*sin(b1 + b2)] with l1 = 0.3, l2 = 0.25, base = 0.5; tau_con = A_n G(q)^-1 (f_z - G dJ/dt dq); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
  * Numerics: the task error e = h(q) - ref is formed from h(q), computed from q in the real type.
  */
@@ -641,8 +641,8 @@ int dual_arm_sync_step(dual_arm_sync_state *s,
           dual_arm_sync__count_not_finite(ref, DUAL_ARM_SYNC_N_AXES) + dual_arm_sync__count_not_finite(dref, DUAL_ARM_SYNC_N_AXES);
     bad_inputs = bad;
     dual_arm_sync__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    bad += dual_arm_sync__count_not_finite(t, DUAL_ARM_SYNC_N_AXES) + dual_arm_sync__count_not_finite(xn, DUAL_ARM_SYNC_N_STATES) +
-           dual_arm_sync__count_not_finite(chk, 1);
+    /* tau needs no test of its own: a saturated torque is finite, and an unsaturated one is a term of chk */
+    bad += dual_arm_sync__count_not_finite(xn, DUAL_ARM_SYNC_N_STATES) + dual_arm_sync__count_not_finite(chk, 1);
     if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= DUAL_ARM_SYNC_REGULARITY_MIN))) {
         status = DUAL_ARM_SYNC_OUTSIDE_DOMAIN;
     }

@@ -21,7 +21,7 @@
  * operations, 8 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
- * and infinity to finite values, so the wrapper tests chk for finiteness too.
+ * and infinity to finite values, so the wrapper tests chk (and xn) for finiteness, not tau.
  * e_z = h(q) - ref (G = J(q)); h = [[0.5, 0.5], [1.0, -1.0]] q; tau_con = A_n G(q)^-1 (f_z - G dJ/dt dq); sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
  * Numerics: the task error e = h(q) - ref is formed from h(q), computed from q in the real type.
  */
@@ -175,8 +175,8 @@ int gantry2_task_step(gantry2_task_state *s,
           gantry2_task__count_not_finite(ref, GANTRY2_TASK_N_AXES) + gantry2_task__count_not_finite(dref, GANTRY2_TASK_N_AXES);
     bad_inputs = bad;
     gantry2_task__law(s->x, s->started, s->enabled, q, dq, ref, dref, t, xn, chk, gate);
-    bad += gantry2_task__count_not_finite(t, GANTRY2_TASK_N_AXES) + gantry2_task__count_not_finite(xn, GANTRY2_TASK_N_STATES) +
-           gantry2_task__count_not_finite(chk, 1);
+    /* tau needs no test of its own: a saturated torque is finite, and an unsaturated one is a term of chk */
+    bad += gantry2_task__count_not_finite(xn, GANTRY2_TASK_N_STATES) + gantry2_task__count_not_finite(chk, 1);
     if ((bad_inputs == 0) && ((gate[0] != 0.0) || !(gate[1] >= GANTRY2_TASK_REGULARITY_MIN))) {
         status = GANTRY2_TASK_OUTSIDE_DOMAIN;
     }

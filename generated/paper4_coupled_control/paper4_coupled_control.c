@@ -21,7 +21,7 @@
  * operations, 12 other operations). Reads the state x, the started flags, the enabled
  * flags and the measurements; writes the saturated torque tau, the next state xn and chk, the
  * sum of the unsaturated torques and of every sigma: saturation (fmin/fmax) and sign() map NaN
- * and infinity to finite values, so the wrapper tests chk for finiteness too.
+ * and infinity to finite values, so the wrapper tests chk (and xn) for finiteness, not tau.
  * tracking loop on e = q - ref and sync loop on e_s = T e, tau = A_n f_q + lambda A_n T^-1 f_s + tauhat; sigma = C e_z + de_z; Psi = K sigma; with a disturbance observer per axis.
  * Numerics: the position enters the law only as the error e = q[i] - ref[i], formed first, before
  * any gain or coupling matrix multiplies it: two nearby positions cancel exactly (Sterbenz)
@@ -309,8 +309,8 @@ int paper4_coupled_control_step(paper4_coupled_control_state *s,
      * and functions that keep NaN and infinity (proved by syncgen on this law's graph), so testing chk
      * tests them. The law runs before that test: with floating-point traps enabled
      * (FE_INVALID), a NaN input traps here. */
-    bad += paper4_coupled_control__count_not_finite(t, PAPER4_COUPLED_CONTROL_N_AXES) + paper4_coupled_control__count_not_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES) +
-           paper4_coupled_control__count_not_finite(chk, 1);
+    /* tau needs no test of its own: a saturated torque is finite, and an unsaturated one is a term of chk */
+    bad += paper4_coupled_control__count_not_finite(xn, PAPER4_COUPLED_CONTROL_N_STATES) + paper4_coupled_control__count_not_finite(chk, 1);
     if ((bad != 0) || (status != PAPER4_COUPLED_CONTROL_OK)) {
         for (i = 0; i < PAPER4_COUPLED_CONTROL_N_AXES; i++) {
             tau[i] = 0.0;
