@@ -117,6 +117,14 @@ def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]
                    f"{'ok' if sim['trajectory_ok'] else 'MISMATCH'}: max abs q diff "
                    f"{sim['trajectory_max_abs_diff']:.1e} rad over {sim['trajectory_rows_compared']} rows |")
         out.append("")
+        out.append("Where the time goes: variants of the same generated `_sim.c`, each with one more part taken out "
+                   "(benchmarks/sim_throughput.py; bounds, not the target's figure), run in the same pairs:\n")
+        out.append("| variant | ns/step | C / numpy (wall) |")
+        out.append("|---|---|---|")
+        out.append(f"| as built | {sim['ns_per_step']:.0f} | {sim['ratio']:.0f}x |")
+        for v in sim["variants"]:
+            out.append(f"| {v['variant']} | {v['ns_per_step']:.0f} | {v['ratio']:.0f}x |")
+        out.append("")
 
     out.append("### Targets (issue 7)\n")
     verdicts = {}

@@ -17,7 +17,8 @@ What it measures (benchmarks/README.md has the details):
      after checking that they give the same torques and next states as d.step evaluated by CasADi;
   2. instructions per step of the same, from valgrind --tool=callgrind --toggle-collect=bench_<impl>_step;
   3. the compiled validation simulation's throughput (steps/s) against a numpy loop of the same
-     controller and plant (benchmarks/numpy_loop.py), whose trajectory is checked against the C one.
+     controller and plant (benchmarks/numpy_loop.py), whose trajectory is checked against the C one,
+     and of variants with the CSV rows, the friction's tanh calls and the RK4 plant taken out in turn.
 """
 
 from __future__ import annotations
