@@ -9,6 +9,7 @@ from __future__ import annotations
 POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 NONNEGATIVE = {"type": "number", "minimum": 0}
 NUMBER = {"type": "number"}
+POSITION = {"type": "number", "minimum": -1e12, "maximum": 1e12}     # spec.POSITION
 
 
 def _per_axis(item: dict, what: str) -> dict:
@@ -81,7 +82,7 @@ SCHEMA: dict = {
         "simulation": {"type": "object", "additionalProperties": False, "properties": {
             "duration": {"type": "number", "exclusiveMinimum": 0, "maximum": 600, "default": 5},
             "record_interval": POSITIVE,
-            "initial_position": _per_axis(NUMBER, "q(0), rad"),
+            "initial_position": _per_axis(POSITION, "q(0), rad"),
             "uncertainty": {"type": "object", "additionalProperties": False, "properties": {
                 **{k: {"type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2}
                    for k in ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_torque")},
@@ -96,11 +97,11 @@ SCHEMA: dict = {
                                      "properties": {"at": NONNEGATIVE, "torque": _per_axis(NUMBER, "N m")}}}},
             "reference": {"oneOf": [
                 {"type": "object", "required": ["type", "value"], "additionalProperties": False,
-                 "properties": {"type": {"const": "constant"}, "value": _per_axis(NUMBER, "rad")}},
+                 "properties": {"type": {"const": "constant"}, "value": _per_axis(POSITION, "rad")}},
                 {"type": "object", "required": ["type", "amplitude", "frequency"], "additionalProperties": False,
-                 "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(NUMBER, "rad"),
+                 "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(POSITION, "rad"),
                                 "frequency": {**POSITIVE, "description": "Hz"},
-                                "offset": _per_axis(NUMBER, "rad"), "phase": _per_axis(NUMBER, "rad")}}]},
+                                "offset": _per_axis(POSITION, "rad"), "phase": _per_axis(NUMBER, "rad")}}]},
             "events": {"type": "array", "items": {
                 "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
                 "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},

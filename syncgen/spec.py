@@ -12,6 +12,7 @@ import dataclasses
 import difflib
 import hashlib
 import math
+import struct
 from pathlib import Path
 
 from .errors import SpecError
@@ -124,13 +125,15 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
-    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None)
+    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None, real)
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
                 lines=tuple(sorted(ctx.lines.items())), task=task)
 
 
+# positions the simulation starts at or tracks: within what every real type (float too) represents
+POSITION = {"ge": -1e12, "le": 1e12}
 MAX_TASK_AXES = 6       # J(q)^-1 is generated symbolically: a task controller has at most 6 axes
 TASK_FUNCTIONS = frozenset(("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "abs"))
 
@@ -335,13 +338,15 @@ def _read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
     rtype = choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
     if rtype == "constant":
         rm = Map(ctx, r, "simulation.reference", ("type", "value"))
-        reference = Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n), 0.0)
+        reference = Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n,
+                                                 **POSITION), 0.0)
     else:
         rm = Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
-        reference = Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n),
+        reference = Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n,
+                                                 **POSITION),
                               number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
                                       lt=0.5 / ts),
-                              vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n),
+                              vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n, **POSITION),
                               vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
     events = []
     raw_events = m.optional("events", [])
@@ -373,7 +378,8 @@ def _read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
         raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
     if duration / record > 2e6:
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
-    initial = vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n)
+    initial = vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n,
+                     **POSITION)
     return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
                       _read_uncertainty(ctx, m.optional("uncertainty", {})), initial)
 
@@ -403,7 +409,15 @@ def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
     return Uncertainty(tuple(ranges), seed)
 
 
-def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool) -> Acceptance:
+def _to_float32(x: float) -> float:
+    """x rounded to the nearest float (IEEE single), as the C conversion in a float build does."""
+    try:
+        return struct.unpack("f", struct.pack("f", x))[0]
+    except OverflowError:
+        return math.copysign(math.inf, x)
+
+
+def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str) -> Acceptance:
     keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
     m = Map(ctx, value, "acceptance", keys)
     vals = [None if m.get(k) is None else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
@@ -414,10 +428,20 @@ def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool) -> Acce
             raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
                             f"reference, and simulation.reference.type is {sim.reference.type!r}")
         start = sim.initial_position or (0.0,) * len(axes)
+        # the controller sees q and ref in its real type: a float build cannot tell apart values that
+        # round to the same float, and its initial error is zero
+        as_real = _to_float32 if real == "float" else float
         for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
-            if r == q0 and not task:         # task modes: e(0) = h(q0) - ref, known only after design
+            if task:                         # task modes: e(0) = h(q0) - ref, known only after design
+                continue
+            if r == q0:
                 raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
                                 f"({r:g}): with no initial error there is no settling time to measure "
+                                f"(simulation.reference.value[{k}])")
+            if as_real(r) == as_real(q0):
+                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts within float resolution "
+                                f"of its reference ({q0:.9g} and {r:.9g} are the same float): with no initial "
+                                f"error the controller sees there is no settling time to measure "
                                 f"(simulation.reference.value[{k}])")
     if acc.peak_error_max is not None and not sim.events:
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pytest
 
+from syncgen.errors import SpecError
+
 HERE = Path(__file__).parent
 CASES = sorted((HERE / "bad_specs").glob("*.yaml"))
 MARKER = "# <- error"
@@ -120,6 +122,18 @@ def test_base_spec_builds(tmp_path):
     result = run_cli("build", str(spec), out=tmp_path / "out")
     assert result.returncode == 0, result.stderr
     assert "rig4/manifest.json" in result.written
+
+
+def test_initial_error_is_judged_in_the_real_type():
+    """The refusal of acceptance_settling_below_float_resolution.yaml is the float rounding, not the
+    size of the error: the same error is a valid spec in double, and a float-sized error is valid in float."""
+    from syncgen.spec import loads
+    tiny = BASE.replace("value: [1, 2, 3, 4]}", "value: [1, 2.000000001, 3, 4]}\n  initial_position: [0, 2, 0, 0]")
+    assert loads(tiny).simulation.reference.value[1] == 2.000000001
+    float_sized = tiny.replace("2.000000001", "2.000001").replace("sample_time:", "real: float\nsample_time:")
+    assert loads(float_sized).real == "float"
+    with pytest.raises(SpecError, match="within float resolution"):
+        loads(tiny.replace("sample_time:", "real: float\nsample_time:"))
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.stem for c in CASES])

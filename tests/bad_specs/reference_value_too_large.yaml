@@ -1,0 +1,18 @@
+# expect: simulation.reference.value[1]: must be <= 1e+12, got 1e+39
+syncgen: 1
+name: rig4
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3}
+  - {name: q2, inertia: 1.0e-3}
+  - {name: q3, inertia: 1.0e-3}
+  - {name: q4, inertia: 1.0e-3}
+disturbance_observer: {gain: 2500}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control:
+  C: [250, 100, 250, 330]
+  law: {type: linear, K: 6.5}
+  observer_gain: 2500
+simulation:
+  reference: {type: constant, value: [1, 1.0e+39, 3, 4]}  # <- error
+acceptance: {settling_time_max: 0.5}
