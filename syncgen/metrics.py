@@ -50,8 +50,8 @@ def compute(t: np.ndarray, e: np.ndarray, names: list[str], constant_reference: 
     for k, name in enumerate(names):
         ek = np.abs(e[:, k])
         settling = None
-        if constant_reference and ek[0] > 0:
-            value = _last_exit(t, ek > SETTLING_BAND * ek[0])
+        if constant_reference and 0 < ek[0] < np.inf:
+            value = _last_exit(t, ~(ek <= SETTLING_BAND * ek[0]))   # a NaN error is outside the band
             settling = None if not np.isfinite(value) else value
         peak = recovery = None
         if first_event is not None:
@@ -59,8 +59,9 @@ def compute(t: np.ndarray, e: np.ndarray, names: list[str], constant_reference: 
             peak = float(np.max(ek[after])) if np.any(after) else None
             limit = band if band is not None else SETTLING_BAND * ek[0]
             if np.any(after) and limit > 0:
-                value = _last_exit(t[after], ek[after] > limit) - first_event
+                value = _last_exit(t[after], ~(ek[after] <= limit)) - first_event
                 recovery = None if not np.isfinite(value) else max(0.0, value)
         axes.append(AxisMetrics(name, settling, float(np.max(ek[last])), peak, recovery))
-    spread = np.max(e[last], axis=1) - np.min(e[last], axis=1)
+    with np.errstate(invalid="ignore"):        # a diverged run's inf - inf is NaN, which fails every limit
+        spread = np.max(e[last], axis=1) - np.min(e[last], axis=1)
     return Metrics(tuple(axes), float(np.max(spread)), tuple(float(v) for v in max_abs_tau))
