@@ -1,4 +1,5 @@
-"""Figures of merit of a simulated run (DESIGN.md, "Metrics"). Pure numpy, no other stage."""
+"""Figures of merit of a simulated run (DESIGN.md, "Metrics"). Pure numpy, no other stage
+(the band is a constant of the data model, which the spec's checks use too)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-SETTLING_BAND = 0.02       # settling: |e_k| stays within 2% of |e_k(0)|
+from .model import SETTLING_BAND
+
 STEADY_WINDOW = 1.0        # s: steady-state and sync figures are taken over the last second
 
 

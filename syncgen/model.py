@@ -23,6 +23,7 @@ class Mode(str, enum.Enum):
 TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 NAMED_MATRICES = ("hadamard", "common_difference")
+SETTLING_BAND = 0.02       # settling: |e_k| stays within 2% of |e_k(0)| (metrics.py)
 
 
 class Law(str, enum.Enum):

@@ -16,9 +16,9 @@ import struct
 from pathlib import Path
 
 from .errors import SpecError
-from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis, ConvergenceLaw, Coupling,  # noqa: F401
-                    Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec, StepDisturbance, Task,
-                    Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working
+from .model import (MATRIX_MODES, NAMED_MATRICES, SETTLING_BAND, TASK_MODES, Acceptance, Axis,  # noqa: F401
+                    ConvergenceLaw, Coupling, Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec,
+                    StepDisturbance, Task, Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working
 from .reader import Ctx, Map, choice, describe, identifier, number, short, vector
 from .yamlload import MAX_BYTES, load_yaml
 
@@ -417,6 +417,13 @@ def _to_float32(x: float) -> float:
         return math.copysign(math.inf, x)
 
 
+def _resolution(x: float, real: str) -> float:
+    """The spacing of the real type's numbers at |x| (one unit in the last place)."""
+    if real == "double":
+        return math.ulp(x)
+    return 2.0 ** max(math.frexp(abs(x))[1] - 24, -149) if x else 2.0 ** -149
+
+
 def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str) -> Acceptance:
     keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
     m = Map(ctx, value, "acceptance", keys)
@@ -428,21 +435,24 @@ def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: s
             raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
                             f"reference, and simulation.reference.type is {sim.reference.type!r}")
         start = sim.initial_position or (0.0,) * len(axes)
-        # the controller sees q and ref in its real type: a float build cannot tell apart values that
-        # round to the same float, and its initial error is zero
+        # the controller sees q and ref in its real type: the settling band, a fraction of the initial
+        # error it sees, must be wider than the spacing of that type's numbers there (in a float build
+        # a start and a reference that round to the same float leave no error at all)
         as_real = _to_float32 if real == "float" else float
         for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
             if task:                         # task modes: e(0) = h(q0) - ref, known only after design
                 continue
+            where = f"(simulation.reference.value[{k}])"
             if r == q0:
                 raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
-                                f"({r:g}): with no initial error there is no settling time to measure "
-                                f"(simulation.reference.value[{k}])")
-            if as_real(r) == as_real(q0):
-                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts within float resolution "
-                                f"of its reference ({q0:.9g} and {r:.9g} are the same float): with no initial "
-                                f"error the controller sees there is no settling time to measure "
-                                f"(simulation.reference.value[{k}])")
+                                f"({r:g}): with no initial error there is no settling time to measure {where}")
+            e0 = abs(as_real(r) - as_real(q0))
+            resolution = _resolution(max(abs(r), abs(q0)), real)
+            if SETTLING_BAND * e0 < resolution:
+                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts {abs(r - q0):.3g} rad "
+                                f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
+                                f"initial error the {real} controller sees ({e0:.3g}), is finer than its "
+                                f"resolution there ({resolution:.3g}), so it cannot be measured {where}")
     if acc.peak_error_max is not None and not sim.events:
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
                         "simulation.events is empty")

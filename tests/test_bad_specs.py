@@ -124,16 +124,24 @@ def test_base_spec_builds(tmp_path):
     assert "rig4/manifest.json" in result.written
 
 
-def test_initial_error_is_judged_in_the_real_type():
-    """The refusal of acceptance_settling_below_float_resolution.yaml is the float rounding, not the
-    size of the error: the same error is a valid spec in double, and a float-sized error is valid in float."""
+@pytest.mark.parametrize("real, error, ok", [
+    ("double", 2.0 ** -45, True),     # 2% of 2^-45 is 2^-50.6, wider than a double's spacing at 2 (2^-51)
+    ("double", 2.0 ** -46, False),    # 2^-51.6: finer
+    ("float", 2.0 ** -16, True),      # 2% of 2^-16 is 2^-21.6, wider than a float's spacing at 2 (2^-22)
+    ("float", 2.0 ** -17, False),     # 2^-22.6: finer
+    ("float", 1e-9, False),           # rounds to the same float: no error the controller sees at all
+])
+def test_settling_band_must_be_wider_than_the_real_types_resolution(real, error, ok):
+    """The refusal of acceptance_settling_below_float_resolution.yaml is the resolution of the real type
+    at the reference (here 2 rad), not the size of the error: its boundary, in both real types."""
     from syncgen.spec import loads
-    tiny = BASE.replace("value: [1, 2, 3, 4]}", "value: [1, 2.000000001, 3, 4]}\n  initial_position: [0, 2, 0, 0]")
-    assert loads(tiny).simulation.reference.value[1] == 2.000000001
-    float_sized = tiny.replace("2.000000001", "2.000001").replace("sample_time:", "real: float\nsample_time:")
-    assert loads(float_sized).real == "float"
-    with pytest.raises(SpecError, match="within float resolution"):
-        loads(tiny.replace("sample_time:", "real: float\nsample_time:"))
+    text = BASE.replace("value: [1, 2, 3, 4]}", f"value: [1, {2 + error!r}, 3, 4]}}\n  initial_position: [0, 2, 0, 0]")
+    text = text.replace("sample_time:", f"real: {real}\nsample_time:")
+    if ok:
+        assert loads(text).simulation.reference.value[1] == 2 + error
+    else:
+        with pytest.raises(SpecError, match="is finer than its resolution there"):
+            loads(text)
 
 
 @pytest.mark.parametrize("case", CASES, ids=[c.stem for c in CASES])
