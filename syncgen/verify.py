@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ccontroller, certify, codegen, sweep as _sweep
+from . import ccontroller, certify, codegen, roundoff, sweep as _sweep
 from .design import COND_WARN, Design, design
 from .simulate import compile_sim, run_sim
 from .model import Law, Mode, Spec
@@ -25,9 +25,9 @@ from .toolchain import CompileError, find_cc
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)
 ALPHA_MARGIN_MIN = 2.0        # alpha may grow by this factor before Omega turns singular
-# C vs CasADi (which evaluates in double). float: the observers' state xi = fhat + g sigma is rounded to
-# 24 bits while g sigma is large (~1e6 in a transient), so the estimate carries ~1e-4 of the peak.
-EQUIVALENCE_TOL = {"double": 1e-12, "float": 1e-3}
+# C vs CasADi (which evaluates in double): every output within its rounding-error bound in the spec's
+# real type, propagated through the design's graph (roundoff.py). A fixed relative tolerance cannot
+# serve: the observers' states and the synchronization errors are small differences of large terms.
 EQUIVALENCE_SAMPLES = 200
 TRAJECTORY_STEPS = 3000
 SAMPLE_TIME_MARGIN_MIN = 2.0  # the largest stable sample time / the spec's
@@ -188,6 +188,28 @@ def _fault_tolerance(d: Design, exe: Path) -> list[Check]:
     return out
 
 
+def _against_bound(d: Design, rows: list[tuple], got: list[np.ndarray], ok: list[bool]) -> tuple[float, float]:
+    """The C step's outputs `got` against d.step at the same inputs `rows`: (worst difference / its
+    rounding-error bound, largest difference relative to max(|value|, 1)). A step that refused its
+    inputs (ok False) is an infinite difference."""
+    args = [np.array([r[j] for r in rows], dtype=float) for j in range(len(rows[0]))]
+    values, bounds = roundoff.bounds(d.step, args, d.spec.real)
+    want, bound = np.hstack(values), np.hstack(bounds)
+    refused = ~np.array(ok)[:, None]
+    diff = np.where(refused, np.inf, np.abs(np.array(got, dtype=float) - want))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(diff == 0, 0.0, diff / bound)
+    ratio = np.where(refused, np.inf, ratio)
+    return float(np.max(ratio)), float(np.max(diff / np.maximum(np.abs(want), 1.0)))
+
+
+def _equivalence_check(name: str, d: Design, rows, got, ok, what: str) -> Check:
+    worst, rel = _against_bound(d, rows, got, ok)
+    return Check(name, worst, "<= 1", worst <= 1.0, "",
+                 f"worst difference / its {d.spec.real} rounding-error bound over {what} (largest relative "
+                 f"difference {rel:.2g})")
+
+
 def _trajectory_equivalence(d: Design, ctl) -> Check:
     """The C step against the CasADi function along a closed-loop trajectory (exact nominal plant)."""
     spec = d.spec
@@ -199,27 +221,21 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
     ctl.init()
     q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
     ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
-    diffs, wants = [], []
+    if spec.real == "float":
+        ref = ref.astype(np.float32).astype(float)
+    rows, got, ok = [], [], []
     for _ in range(TRAJECTORY_STEPS):
         st = ctl.get_state()
         status, tau = ctl.step(q, w, ref, np.zeros(n))
-        want_tau, want_x = (np.array(v).ravel() for v in d.step(st["x"].astype(float), st["started"].astype(float),
-                                                                st["enabled"].astype(float), q, w, ref, np.zeros(n)))
-        got = np.concatenate([tau, ctl.get_state()["x"]]).astype(float)
-        want = np.concatenate([want_tau, want_x])
-        diffs.append(np.abs(got - want) if status == 0 else np.full(want.shape, np.inf))
-        wants.append(np.abs(want))
+        rows.append((st["x"], st["started"], st["enabled"], q, w, ref, np.zeros(n)))
+        got.append(np.concatenate([tau, ctl.get_state()["x"]]))
+        ok.append(status == 0)
         acc = tau.astype(float) / a
         q, w = q + ts * w + 0.5 * ts * ts * acc, w + ts * acc
         if spec.real == "float":
             q, w = q.astype(np.float32).astype(float), w.astype(np.float32).astype(float)
-    # each output's difference relative to that output's peak along the trajectory (a float step
-    # rounds its operands, whose size is set by the trajectory, not by the small result of a cancellation)
-    scale = np.maximum(np.max(wants, axis=0), 1e-300)
-    worst = float(np.max(np.max(diffs, axis=0) / scale))
-    tol = EQUIVALENCE_TOL[spec.real]
-    return Check("equivalence.trajectory", worst, f"<= {tol:g}", worst <= tol, "",
-                 f"worst difference / the output's peak over {TRAJECTORY_STEPS} closed-loop steps from rest")
+    return _equivalence_check("equivalence.trajectory", d, rows, got, ok,
+                              f"{TRAJECTORY_STEPS} closed-loop steps from rest")
 
 
 def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
@@ -227,7 +243,7 @@ def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
     ctl = ccontroller.load(build_dir, cc=find_cc())
     rng = np.random.default_rng(seed)
     n, nx = d.spec.n, d.n_states
-    worst = 0.0
+    rows, got, ok = [], [], []
     for _ in range(EQUIVALENCE_SAMPLES):
         x = rng.normal(0, 10, nx)
         started = rng.integers(0, 2, nx).astype(float)
@@ -240,15 +256,11 @@ def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
             x, q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (x, q, dq, ref, dref))
         ctl.set_state(x, started, en)
         status, tau_c = ctl.step(q, dq, ref, dref)
-        xn_c = ctl.get_state()["x"]
-        tau_ref, xn_ref = (np.array(v).ravel() for v in d.step(x, started, en, q, dq, ref, dref))
-        got = np.concatenate([tau_c, xn_c]).astype(float)
-        want = np.concatenate([tau_ref, xn_ref])
-        scale = np.maximum(np.abs(want), 1.0)
-        worst = max(worst, float(np.max(np.abs(got - want) / scale)) if status == 0 else math.inf)
-    tol = EQUIVALENCE_TOL[d.spec.real]
-    return [Check("equivalence.random_inputs", worst, f"<= {tol:g}", worst <= tol, "",
-                  f"worst relative difference over {EQUIVALENCE_SAMPLES} random states and inputs"),
+        rows.append((x, started, en, q, dq, ref, dref))
+        got.append(np.concatenate([tau_c, ctl.get_state()["x"]]))
+        ok.append(status == 0)
+    return [_equivalence_check("equivalence.random_inputs", d, rows, got, ok,
+                               f"{EQUIVALENCE_SAMPLES} random states and inputs"),
             _trajectory_equivalence(d, ctl)]
 
 

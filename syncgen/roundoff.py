@@ -1,0 +1,170 @@
+"""How far the generated C may honestly differ from the CasADi design: a rounding-error bound.
+
+The C step is the design's SX graph written one operation per statement (cemit), evaluated in the
+spec's real type; CasADi evaluates the same graph in double. They differ by rounding alone, and by
+how much depends on the graph: an output that is a small difference of large terms (the
+equivalent-control observer's state, a synchronization error of axes that move together) carries
+the rounding of the large terms. `bounds` walks the graph's instructions once, vectorized over
+samples, and propagates for every value a first-order bound on its rounding error in the real type
+(running error analysis): each correctly rounded operation adds u |result| (u = 2^-24 in float,
+2^-53 in double), library functions a few ulps, float literals their own rounding, and each
+operation passes on its operands' errors through its local sensitivity (an interval evaluation at
+value +- error for the functions, a Lipschitz constant where that is tighter). A comparison or
+branch whose operands are within their errors of the switching point passes on the whole jump.
+
+A correct C step stays within the bound; an emitter bug (a wrong operand, a lost term) is a
+difference of the size of the value itself, which the bound does not cover unless the value is
+all rounding error.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
+UNDERFLOW = {"double": 2.0 ** -1075, "float": 2.0 ** -150}   # the absolute error of a result near zero
+LIBM_ULPS = 4          # libm's functions: within a few ulps (glibc's double ones within 1-2, newlib's float ones a few)
+
+_F1 = {ca.OP_EXP: np.exp, ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TAN: np.tan, ca.OP_ASIN: np.arcsin,
+       ca.OP_ACOS: np.arccos, ca.OP_ATAN: np.arctan, ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh,
+       ca.OP_TANH: np.tanh, ca.OP_LOG1P: np.log1p, ca.OP_EXPM1: np.expm1, ca.OP_FABS: np.abs}
+_LIPSCHITZ_1 = {ca.OP_SIN: np.sin, ca.OP_COS: np.cos}
+_STEP = {ca.OP_FLOOR: np.floor, ca.OP_CEIL: np.ceil, ca.OP_SIGN: np.sign}
+_COMPARE = {ca.OP_LT: np.less, ca.OP_LE: np.less_equal, ca.OP_EQ: np.equal, ca.OP_NE: np.not_equal}
+
+
+def _erf(x):
+    from math import erf
+    return np.vectorize(erf, otypes=[float])(x)
+
+
+def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Values (in double) and rounding-error bounds in `real` of every output of `fun`.
+
+    args[i]: (samples, nnz_in(i)), the inputs as the C step receives them (already in its real type,
+    so exact). Returns per output (samples, nnz_out(o)) arrays of values and of bounds (inf where no
+    finite bound exists, e.g. a division by a value within its error of zero)."""
+    u, eta = UNIT_ROUNDOFF[real], UNDERFLOW[real]
+    samples = args[0].shape[0]
+    val: dict[int, np.ndarray] = {}
+    err: dict[int, np.ndarray] = {}
+    out_val = [np.zeros((samples, fun.nnz_out(o))) for o in range(fun.n_out())]
+    out_err = [np.zeros((samples, fun.nnz_out(o))) for o in range(fun.n_out())]
+    zero = np.zeros(samples)
+
+    def rounded(v, e):                   # the rounding of a correctly rounded result v, already off by e
+        return u * (np.abs(v) + e) + eta
+
+    def flips(v, e):                     # can the truth value (v != 0) change within the error?
+        return (e > 0) & (np.abs(v) <= e)
+
+    with np.errstate(all="ignore"):
+        for k in range(fun.n_instructions()):
+            op = fun.instruction_id(k)
+            o = fun.instruction_output(k)
+            i = fun.instruction_input(k)
+            if op == ca.OP_INPUT:
+                val[o[0]], err[o[0]] = args[i[0]][:, i[1]].astype(float), zero
+                continue
+            if op == ca.OP_CONST:
+                c = fun.instruction_constant(k)
+                written = float(np.float32(c)) if real == "float" else c       # the C literal (cemit.real_literal)
+                val[o[0]], err[o[0]] = np.full(samples, c), np.full(samples, abs(written - c))
+                continue
+            if op == ca.OP_OUTPUT:
+                out_val[o[0]][:, o[1]], out_err[o[0]][:, o[1]] = val[i[0]], err[i[0]]
+                continue
+            a, ea = val[i[0]], err[i[0]]
+            b, eb = (val[i[1]], err[i[1]]) if len(i) > 1 and i[1] in val else (None, None)
+            if op == ca.OP_ASSIGN:
+                v, e = a, ea
+            elif op in (ca.OP_ADD, ca.OP_SUB):
+                v = a + b if op == ca.OP_ADD else a - b
+                e = ea + eb
+                e = e + rounded(v, e)
+            elif op == ca.OP_MUL:
+                v = a * b
+                e = np.abs(b) * ea + np.abs(a) * eb + ea * eb
+                e = e + rounded(v, e)
+            elif op == ca.OP_DIV:
+                v = a / b
+                room = np.abs(b) - eb
+                e = np.where(room > 0, (ea + np.abs(v) * eb) / room, np.inf)
+                e = e + rounded(v, e)
+            elif op == ca.OP_INV:
+                v = 1.0 / a
+                room = np.abs(a) - ea
+                e = np.where(room > 0, ea / (np.abs(a) * room), np.inf)
+                e = e + rounded(v, e)
+            elif op == ca.OP_NEG:
+                v, e = -a, ea
+            elif op == ca.OP_TWICE:
+                v, e = 2.0 * a, 2.0 * ea
+            elif op == ca.OP_SQ:
+                v = a * a
+                e = 2.0 * np.abs(a) * ea + ea * ea
+                e = e + rounded(v, e)
+            elif op in _F1 or op == ca.OP_ERF:
+                # monotone or convex on any interval of its domain: the extreme deviation from f(a)
+                # over [a - ea, a + ea] is at an end
+                f = _F1.get(op, _erf)
+                v = f(a)
+                e = np.maximum(np.abs(f(a + ea) - v), np.abs(f(a - ea) - v))
+                e = e + (0.0 if op == ca.OP_FABS else LIBM_ULPS) * rounded(v, e)
+            elif op in _LIPSCHITZ_1:
+                v = _LIPSCHITZ_1[op](a)
+                e = np.minimum(ea, 2.0)
+                e = e + LIBM_ULPS * rounded(v, e)
+            elif op in _STEP:
+                f = _STEP[op]
+                v = f(a)
+                e = np.abs(f(a + ea) - f(a - ea))
+            elif op in _COMPARE:
+                v = _COMPARE[op](a, b).astype(float)
+                e = ((ea + eb > 0) & (np.abs(a - b) <= ea + eb)).astype(float)
+            elif op == ca.OP_NOT:
+                v, e = (a == 0).astype(float), flips(a, ea).astype(float)
+            elif op in (ca.OP_AND, ca.OP_OR):
+                v = ((a != 0) & (b != 0) if op == ca.OP_AND else (a != 0) | (b != 0)).astype(float)
+                e = (flips(a, ea) | flips(b, eb)).astype(float)
+            elif op == ca.OP_IF_ELSE_ZERO:
+                v = np.where(a != 0, b, 0.0)
+                e = np.where(flips(a, ea), np.abs(b) + eb, np.where(a != 0, eb, 0.0))
+            elif op in (ca.OP_FMIN, ca.OP_FMAX):
+                v = np.fmin(a, b) if op == ca.OP_FMIN else np.fmax(a, b)
+                e = np.maximum(ea, eb)                          # 1-Lipschitz in the max norm; exact
+            elif op in (ca.OP_POW, ca.OP_CONSTPOW):
+                # monotone in each argument where defined: the extremes over the box are at its corners
+                v = np.power(a, b)
+                e = np.zeros(samples)
+                for sa in (-1.0, 1.0):
+                    for sb in (-1.0, 1.0):
+                        e = np.maximum(e, np.abs(np.power(a + sa * ea, b + sb * eb) - v))
+                e = e + LIBM_ULPS * rounded(v, e)
+            elif op == ca.OP_HYPOT:
+                v = np.hypot(a, b)
+                e = ea + eb
+                e = e + LIBM_ULPS * rounded(v, e)
+            elif op == ca.OP_ATAN2:
+                v = np.arctan2(a, b)
+                room = np.hypot(a, b) - (ea + eb)
+                e = np.where(room > 0, (ea + eb) / room, np.inf)
+                e = e + LIBM_ULPS * rounded(v, e)
+            elif op == ca.OP_COPYSIGN:
+                v = np.copysign(a, b)
+                e = np.where(flips(b, eb), 2.0 * np.abs(a) + ea, ea)
+            elif op == ca.OP_FMOD:
+                v = np.fmod(a, b)
+                q = np.trunc(a / b)
+                same = np.ones(samples, bool)
+                for sa in (-1.0, 1.0):
+                    for sb in (-1.0, 1.0):
+                        same &= np.trunc((a + sa * ea) / (b + sb * eb)) == q
+                e = np.where(same, ea + np.abs(q) * eb, np.inf)
+                e = e + rounded(v, e)
+            else:
+                raise NotImplementedError(f"CasADi operation {op} has no rounding-error rule")
+            val[o[0]] = v
+            err[o[0]] = np.where(np.isnan(e), np.inf, e)
+    return out_val, out_err
