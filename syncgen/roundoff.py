@@ -24,8 +24,9 @@ import numpy as np
 
 UNIT_ROUNDOFF = {"double": 2.0 ** -53, "float": 2.0 ** -24}
 UNDERFLOW = {"double": 2.0 ** -1075, "float": 2.0 ** -150}   # the absolute error of a result near zero
-LIBM_ULPS = 4          # libm's functions: within a few ulps (glibc's double ones within 1-2, newlib's float ones a few)
+LIBM_ULPS = 8          # libm's functions, in units of u (half an ulp): 4-8 ulps (glibc's are within 1-2)
 
+# monotone or convex on every interval of their domain (tan: between its poles, which are tested)
 _F1 = {ca.OP_EXP: np.exp, ca.OP_LOG: np.log, ca.OP_SQRT: np.sqrt, ca.OP_TAN: np.tan, ca.OP_ASIN: np.arcsin,
        ca.OP_ACOS: np.arccos, ca.OP_ATAN: np.arctan, ca.OP_SINH: np.sinh, ca.OP_COSH: np.cosh,
        ca.OP_TANH: np.tanh, ca.OP_LOG1P: np.log1p, ca.OP_EXPM1: np.expm1, ca.OP_FABS: np.abs}
@@ -111,6 +112,8 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 f = _F1.get(op, _erf)
                 v = f(a)
                 e = np.maximum(np.abs(f(a + ea) - v), np.abs(f(a - ea) - v))
+                if op == ca.OP_TAN:                             # a pole inside the interval: unbounded
+                    e = np.where(np.floor((a - ea) / np.pi - 0.5) != np.floor((a + ea) / np.pi - 0.5), np.inf, e)
                 e = e + (0.0 if op == ca.OP_FABS else LIBM_ULPS) * rounded(v, e)
             elif op in _LIPSCHITZ_1:
                 v = _LIPSCHITZ_1[op](a)
@@ -133,7 +136,10 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 e = np.where(flips(a, ea), np.abs(b) + eb, np.where(a != 0, eb, 0.0))
             elif op in (ca.OP_FMIN, ca.OP_FMAX):
                 v = np.fmin(a, b) if op == ca.OP_FMIN else np.fmax(a, b)
-                e = np.maximum(ea, eb)                          # 1-Lipschitz in the max norm; exact
+                # exact, and 1-Lipschitz in the max norm; where the choice is decided, the chosen error
+                a_wins = (a - ea > b + eb) if op == ca.OP_FMAX else (a + ea < b - eb)
+                b_wins = (b - eb > a + ea) if op == ca.OP_FMAX else (b + eb < a - ea)
+                e = np.where(a_wins, ea, np.where(b_wins, eb, np.maximum(ea, eb)))
             elif op in (ca.OP_POW, ca.OP_CONSTPOW):
                 # monotone in each argument where defined: the extremes over the box are at its corners
                 v = np.power(a, b)
@@ -141,6 +147,8 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 for sa in (-1.0, 1.0):
                     for sb in (-1.0, 1.0):
                         e = np.maximum(e, np.abs(np.power(a + sa * ea, b + sb * eb) - v))
+                # a base that may be 0 under a negative exponent: unbounded (the corners miss the pole)
+                e = np.where((np.abs(a) <= ea) & (b - eb < 0), np.inf, e)
                 e = e + LIBM_ULPS * rounded(v, e)
             elif op == ca.OP_HYPOT:
                 v = np.hypot(a, b)
@@ -150,6 +158,7 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 v = np.arctan2(a, b)
                 room = np.hypot(a, b) - (ea + eb)
                 e = np.where(room > 0, (ea + eb) / room, np.inf)
+                e = e + np.where((b - eb < 0) & (np.abs(a) <= ea), 2.0 * np.pi, 0.0)   # across the branch cut
                 e = e + LIBM_ULPS * rounded(v, e)
             elif op == ca.OP_COPYSIGN:
                 v = np.copysign(a, b)
@@ -161,7 +170,7 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 for sa in (-1.0, 1.0):
                     for sb in (-1.0, 1.0):
                         same &= np.trunc((a + sa * ea) / (b + sb * eb)) == q
-                e = np.where(same, ea + np.abs(q) * eb, np.inf)
+                e = np.where(same & (np.abs(b) > eb), ea + np.abs(q) * eb, np.inf)
                 e = e + rounded(v, e)
             else:
                 raise NotImplementedError(f"CasADi operation {op} has no rounding-error rule")

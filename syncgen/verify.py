@@ -193,8 +193,9 @@ def _against_bound(d: Design, rows: list[tuple], got: list[np.ndarray], ok: list
     rounding-error bound, largest difference relative to max(|value|, 1)). A step that refused its
     inputs (ok False) is an infinite difference."""
     args = [np.array([r[j] for r in rows], dtype=float) for j in range(len(rows[0]))]
-    values, bounds = roundoff.bounds(d.step, args, d.spec.real)
-    want, bound = np.hstack(values), np.hstack(bounds)
+    _, bounds = roundoff.bounds(d.step, args, d.spec.real)
+    bound = np.hstack(bounds)
+    want = np.hstack([np.array(v).T for v in d.step.map(len(rows))(*[a.T for a in args])])  # CasADi's values
     refused = ~np.array(ok)[:, None]
     diff = np.where(refused, np.inf, np.abs(np.array(got, dtype=float) - want))
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -20,9 +20,12 @@ verify = importlib.import_module("syncgen.verify")      # the module (syncgen.ve
 _F32 = {ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply, ca.OP_DIV: np.divide,
         ca.OP_FMIN: np.fmin, ca.OP_FMAX: np.fmax, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,
         ca.OP_LT: lambda a, b: (a < b).astype(np.float32), ca.OP_LE: lambda a, b: (a <= b).astype(np.float32),
-        ca.OP_EQ: lambda a, b: (a == b).astype(np.float32)}
+        ca.OP_EQ: lambda a, b: (a == b).astype(np.float32), ca.OP_NE: lambda a, b: (a != b).astype(np.float32),
+        ca.OP_AND: lambda a, b: ((a != 0) & (b != 0)).astype(np.float32),
+        ca.OP_OR: lambda a, b: ((a != 0) | (b != 0)).astype(np.float32), ca.OP_ATAN2: np.arctan2}
 _F32_1 = {ca.OP_NEG: np.negative, ca.OP_SQ: np.square, ca.OP_TANH: np.tanh, ca.OP_SQRT: np.sqrt,
-          ca.OP_FABS: np.abs, ca.OP_SIN: np.sin, ca.OP_EXP: np.exp, ca.OP_SIGN: np.sign,
+          ca.OP_FABS: np.abs, ca.OP_SIN: np.sin, ca.OP_COS: np.cos, ca.OP_TAN: np.tan, ca.OP_EXP: np.exp,
+          ca.OP_LOG: np.log, ca.OP_FLOOR: np.floor, ca.OP_SIGN: np.sign,
           ca.OP_TWICE: lambda a: np.float32(2) * a, ca.OP_INV: lambda a: np.float32(1) / a,
           ca.OP_NOT: lambda a: (a == 0).astype(np.float32)}
 
@@ -80,13 +83,32 @@ def test_bound_holds_for_functions_and_branches():
     sat = ca.fmin(ca.fmax(x[0] * x[1] - x[2], -2), 2)
     f = ca.Function("f", [x], [ca.vertcat(ca.tanh(x[0] / 0.01), ca.sqrt(x[1] * x[1] + 1e-3), sat,
                                           ca.fabs(x[2]) ** 0.5 * ca.sign(x[2]), ca.if_else(x[0] < x[2], x[1], -x[1]),
-                                          ca.sin(100 * x[0]), ca.exp(x[2]) / (1 + x[1] ** 2))])
+                                          ca.sin(100 * x[0]), ca.exp(x[2]) / (1 + x[1] ** 2), ca.cos(3 * x[1]),
+                                          ca.tan(x[0]), ca.log(x[1] * x[1] + 0.1), ca.atan2(x[0] - x[1], x[2]),
+                                          ca.floor(10 * x[0]), ca.if_else(ca.logic_and(x[0] > 0, x[1] != x[2]), 1, 2),
+                                          ca.if_else(ca.logic_or(x[0] > 0.5, x[2] < -0.5), x[0], x[2]))])
     rng = np.random.default_rng(1)
     args = [rng.normal(0, 1, (4000, 3)).astype(np.float32).astype(float)]
     _check_bound(f, args)
 
 
-@pytest.mark.parametrize("name", ["paper4_finite_time", "paper4_coupled_control"])
+def _bound_of(expr, x, inputs):
+    f = ca.Function("f", [x], [expr])
+    _, bounds = roundoff.bounds(f, [np.array([inputs], dtype=float)], "float")
+    return float(bounds[0][0, 0])
+
+
+def test_bound_is_unbounded_where_the_float_result_can_be_anything():
+    """A pole, a zero divisor or a branch cut within the operands' errors (found by review)."""
+    x = ca.SX.sym("x", 3)
+    near = [1.0, float(np.float32(0.1)), -1.0]             # 0.1 * x0 - x1: zero within its rounding
+    assert _bound_of(ca.tan(x[0] * 0.273 + x[1] * 0.1), x, [5.3886871337890625, 0.996846616268158, 0]) == np.inf
+    assert _bound_of((0.1 * x[0] - x[1]) ** x[2], x, near) == np.inf
+    assert _bound_of(ca.fmod(x[2], 0.1 * x[0] - x[1]), x, near) == np.inf
+    assert _bound_of(ca.atan2(0.1 * x[0] - x[1], x[2]), x, near) >= 2 * np.pi
+
+
+@pytest.mark.parametrize("name", [p.stem for p in sorted((ROOT / "specs").glob("*.yaml"))])
 def test_bound_holds_for_a_whole_design_in_float(name):
     """Every output of the design's step, evaluated in float32 operation by operation, lies within
     its bound (random states and inputs as verify draws them)."""
@@ -104,6 +126,8 @@ def test_bound_holds_for_a_whole_design_in_float(name):
     for v, w in zip(values, want):                     # the bound's own evaluation is the design's
         np.testing.assert_allclose(v, w.T, rtol=1e-12, atol=1e-12)
     _check_bound(d.step, args)
+    _, bounds = roundoff.bounds(d.step, args, "float")
+    assert np.mean(np.isfinite(np.hstack(bounds))) > 0.99     # and a bound, not a shrug
 
 
 def _build(tmp_path, text, mutate=None):
