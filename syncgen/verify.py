@@ -86,7 +86,9 @@ def _static(d: Design) -> list[Check]:
         out.append(Check("conditioning.J", tc.worst_cond, f"<= {COND_WARN:g}", tc.worst_cond <= COND_WARN,
                          "task.matrix" if tc.linear else "task.domain", detail))
     if spec.coupling.mode in (Mode.COUPLED_ERROR, Mode.TASK_COUPLED_ERROR):
-        near = min(d.omega_singular_scales) if d.omega_singular_scales else math.inf
+        # how far alpha is, as a factor up or down, from one that makes Omega singular (below the chosen
+        # alpha, Omega has a negative eigenvalue: regular, and e_c = 0 still means e = 0)
+        near = min(max(s, 1.0 / s) for s in d.omega_singular_scales) if d.omega_singular_scales else math.inf
         alpha = spec.coupling.alpha
         scalar = all(v == alpha[0] for v in alpha)
         listed = ", ".join((f"alpha = {s * alpha[0]:.4g}" if scalar else f"{s:.4g} x alpha")
@@ -94,7 +96,7 @@ def _static(d: Design) -> list[Check]:
         more = f" and {len(d.omega_singular_scales) - 8} more" if len(d.omega_singular_scales) > 8 else ""
         detail = ("no alpha > 0 makes Omega singular" if math.isinf(near)
                   else f"Omega is singular at {listed}{more} (from the negative real eigenvalues of S T); "
-                       f"the figure is the nearest as a factor on the chosen alpha")
+                       f"the figure is the factor, up or down, from the chosen alpha to the nearest")
         out.append(Check("alpha.singularity_margin", near if math.isfinite(near) else "none",
                          f">= {ALPHA_MARGIN_MIN:g}", near >= ALPHA_MARGIN_MIN, "coupling.alpha", detail))
     ts = spec.sample_time

@@ -1,7 +1,9 @@
 """`syncgen verify`: the stability certificate against independent evidence, fault tolerance, sweep."""
 
 import dataclasses
+import importlib
 import json
+import re
 import subprocess
 import sys
 
@@ -12,6 +14,8 @@ import syncgen
 from syncgen import ccontroller, certify
 
 from conftest import ROOT
+
+verify_module = importlib.import_module("syncgen.verify")   # syncgen.verify is the function
 
 
 def spec_of(name, edit=lambda s: s):
@@ -106,6 +110,21 @@ def test_omega_singular_alphas_are_listed_as_a_margin():
     margin = next(c for c in report.checks if c.name == "alpha.singularity_margin")
     # Omega is singular at alpha = 1/(sqrt(6) - 1) = 0.6899: 3.45 x the chosen alpha
     assert margin.value == pytest.approx(0.6898979 / 0.2, rel=1e-5) and margin.passed
+
+
+@pytest.mark.parametrize("alpha, factor", [(0.6, 2.4), (0.3, 1.2), (0.2, 1.25)])
+def test_omega_singular_alpha_counts_up_and_down(alpha, factor):
+    """H16: S T has the eigenvalue -4, so Omega is singular at alpha = 1/4. An alpha above it is as far
+    from it (a factor down) as one below it (a factor up)."""
+    text = (ROOT / "specs" / "paper4_coupled_error.yaml").read_text()
+    axes = "\n".join(f"  - {{name: q{k}, inertia: 1.0e-3}}" for k in range(16))
+    text = re.sub(r"axes:\n(  - .*\n)+", "axes:\n" + axes + "\n", text)
+    text = text.replace("alpha: 0.8", f"alpha: {alpha}").replace("C: [250, 100, 250, 330]", "C: 250")
+    text = text[:text.index("simulation:")]
+    checks = {c.name: c for c in verify_module._static(syncgen.design(syncgen.loads_spec(text)))}
+    margin = checks["alpha.singularity_margin"]
+    assert margin.value == pytest.approx(factor, rel=1e-9)
+    assert margin.passed == (factor >= 2) and "alpha = 0.25" in margin.detail
 
 
 def test_sweep_is_reproducible_and_finds_failures():
