@@ -410,11 +410,9 @@ def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
 
 
 def _to_float32(x: float) -> float:
-    """x rounded to the nearest float (IEEE single), as the C conversion in a float build does."""
-    try:
-        return struct.unpack("f", struct.pack("f", x))[0]
-    except OverflowError:
-        return math.copysign(math.inf, x)
+    """x (within float range: positions are bounded by POSITION) rounded to the nearest float, as the
+    C conversion in a float build does."""
+    return struct.unpack("f", struct.pack("f", x))[0]
 
 
 def _resolution(x: float, real: str) -> float:
@@ -435,10 +433,12 @@ def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: s
             raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
                             f"reference, and simulation.reference.type is {sim.reference.type!r}")
         start = sim.initial_position or (0.0,) * len(axes)
-        # the controller sees q and ref in its real type: the settling band, a fraction of the initial
-        # error it sees, must be wider than the spacing of that type's numbers there (in a float build
-        # a start and a reference that round to the same float leave no error at all)
+        # the controller sees q and ref in its real type, q through the encoder if there is one: the
+        # settling band, a fraction of the initial error it sees, must be at least the spacing of that
+        # type's numbers there and one encoder count (in a float build a start and a reference that
+        # round to the same float leave no error at all)
         as_real = _to_float32 if real == "float" else float
+        count = 1.0 / sim.sensors.encoder_counts_per_rad if sim.sensors.encoder_counts_per_rad else 0.0
         for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
             if task:                         # task modes: e(0) = h(q0) - ref, known only after design
                 continue
@@ -446,13 +446,15 @@ def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: s
             if r == q0:
                 raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
                                 f"({r:g}): with no initial error there is no settling time to measure {where}")
-            e0 = abs(as_real(r) - as_real(q0))
-            resolution = _resolution(max(abs(r), abs(q0)), real)
-            if SETTLING_BAND * e0 < resolution:
+            band = SETTLING_BAND * abs(as_real(r) - as_real(q0))
+            spacing = _resolution(max(abs(r), abs(q0)), real)
+            if band < max(spacing, count):
+                what = (f"one encoder count ({count:.3g} rad)" if count > spacing else
+                        f"the spacing of {real} numbers there ({spacing:.3g} rad)")
                 raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts {abs(r - q0):.3g} rad "
                                 f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
-                                f"initial error the {real} controller sees ({e0:.3g}), is finer than its "
-                                f"resolution there ({resolution:.3g}), so it cannot be measured {where}")
+                                f"initial error the controller sees, is {band:.3g} rad, finer than {what}, "
+                                f"so it cannot be measured {where}")
     if acc.peak_error_max is not None and not sim.events:
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
                         "simulation.events is empty")

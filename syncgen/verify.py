@@ -24,7 +24,7 @@ from .toolchain import CompileError, find_cc
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)
-ALPHA_MARGIN_MIN = 2.0        # alpha may grow by this factor before Omega turns singular
+ALPHA_MARGIN_MIN = 2.0        # alpha may grow or shrink by this factor before Omega turns singular
 # C vs CasADi (which evaluates in double): every output within its rounding-error bound in the spec's
 # real type, propagated through the design's graph (roundoff.py). A fixed relative tolerance cannot
 # serve: the observers' states and the synchronization errors are small differences of large terms.
@@ -91,8 +91,9 @@ def _static(d: Design) -> list[Check]:
         near = min(max(s, 1.0 / s) for s in d.omega_singular_scales) if d.omega_singular_scales else math.inf
         alpha = spec.coupling.alpha
         scalar = all(v == alpha[0] for v in alpha)
+        nearest_first = sorted(d.omega_singular_scales, key=lambda s: max(s, 1.0 / s))
         listed = ", ".join((f"alpha = {s * alpha[0]:.4g}" if scalar else f"{s:.4g} x alpha")
-                           for s in d.omega_singular_scales[:8])
+                           for s in nearest_first[:8])
         more = f" and {len(d.omega_singular_scales) - 8} more" if len(d.omega_singular_scales) > 8 else ""
         detail = ("no alpha > 0 makes Omega singular" if math.isinf(near)
                   else f"Omega is singular at {listed}{more} (from the negative real eigenvalues of S T); "
@@ -224,13 +225,12 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
     ctl.init()
     q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
     ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
-    if spec.real == "float":
-        ref = ref.astype(np.float32).astype(float)
     rows, got, ok = [], [], []
+    as_c = lambda v: np.asarray(v, dtype=ctl.dtype)     # noqa: E731  what the C step receives (exact in its type)
     for _ in range(TRAJECTORY_STEPS):
         st = ctl.get_state()
         status, tau = ctl.step(q, w, ref, np.zeros(n))
-        rows.append((st["x"], st["started"], st["enabled"], q, w, ref, np.zeros(n)))
+        rows.append((st["x"], st["started"], st["enabled"], as_c(q), as_c(w), as_c(ref), np.zeros(n)))
         got.append(np.concatenate([tau, ctl.get_state()["x"]]))
         ok.append(status == 0)
         acc = tau.astype(float) / a

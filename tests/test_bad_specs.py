@@ -140,7 +140,7 @@ def test_settling_band_must_be_wider_than_the_real_types_resolution(real, error,
     if ok:
         assert loads(text).simulation.reference.value[1] == 2 + error
     else:
-        with pytest.raises(SpecError, match="is finer than its resolution there"):
+        with pytest.raises(SpecError, match="finer than the spacing of"):
             loads(text)
 
 

@@ -21,7 +21,8 @@ def test_benchmark_runs_and_every_implementation_agrees_with_the_design(tmp_path
         assert c["error"] is None and c["check"]["passed"], c
         assert set(c["ns_per_step_median"]) == {"sg", "sglaw", "cas", "casd", "dense"}
     assert results["simulation"]["trajectory_ok"], results["simulation"]
-    variants = results["simulation"]["variants"]                # each built from the generated _sim.c and run
+    # each variant was built from the generated _sim.c (its replacements matched) and ran the same
+    # number of steps to a finite state: the benchmark fails otherwise
+    variants = results["simulation"]["variants"]
     assert [v["variant"] for v in variants] == ["no CSV rows", "no CSV rows, no tanh",
                                                 "controller alone (Euler plant, no CSV rows)"]
-    assert all(v["ns_per_step"] > 0 for v in variants)

@@ -195,3 +195,15 @@ simulation:
     checks = {c.name: c for c in verify._equivalence(d, out)}
     assert all(c.passed for c in checks.values()), checks
     assert 0 < checks["equivalence.trajectory"].value <= 1
+
+
+def test_trajectory_starting_where_a_float_cannot_stand_passes(tmp_path):
+    """A float build receives q(0) = 10.1 rounded to float: the check compares the design at what the C
+    step received, not at the double start (review: it reported 9.1 x the bound for a correct step)."""
+    text = (ROOT / "specs" / "paper4_finite_time.yaml").read_text()
+    text = re.sub(r"reference: \{type: constant, value: [^}]*\}", "reference: {type: constant, value: 10.2}\n"
+                  "  initial_position: 10.1", text)
+    assert "initial_position: 10.1" in text and "real: float" in text
+    d, out = _build(tmp_path, text)
+    check = next(c for c in verify._equivalence(d, out) if c.name == "equivalence.trajectory")
+    assert check.passed, check

@@ -1,5 +1,5 @@
 # expect: acceptance.settling_time_max: axis q2 starts 1e-09 rad from its reference 2.000000001:
-# expect: the settling band, 2% of the initial error the float controller sees (0), is finer than its resolution there (2.38e-07)
+# expect: the settling band, 2% of the initial error the controller sees, is 0 rad, finer than the spacing of float numbers there (2.38e-07 rad)
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4

@@ -1,0 +1,20 @@
+# expect: acceptance.settling_time_max: axis q2 starts 0.001 rad from its reference 0.001
+# expect: is 2e-05 rad, finer than one encoder count (7.13e-05 rad)
+syncgen: 1
+name: rig4
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3}
+  - {name: q2, inertia: 1.0e-3}
+  - {name: q3, inertia: 1.0e-3}
+  - {name: q4, inertia: 1.0e-3}
+disturbance_observer: {gain: 2500}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control:
+  C: [250, 100, 250, 330]
+  law: {type: linear, K: 6.5}
+  observer_gain: 2500
+simulation:
+  reference: {type: constant, value: [1, 0.001, 3, 4]}
+  sensors: {encoder_counts_per_rad: 14016}
+acceptance: {settling_time_max: 0.5}  # <- error
