@@ -12,29 +12,6 @@
 
 #ifndef BENCH_REAL
 #define BENCH_REAL double
-/* bench_<X>_set and bench_<X>_get over an implementation's state: the observer states XS, the
- * started flags STARTED (BNX each) and the enabled flags EN (BN). X may itself be a macro. */
-#define BENCH_STATE_ACCESS(X, XS, STARTED, EN) BENCH_STATE_ACCESS_(X, XS, STARTED, EN)
-#define BENCH_STATE_ACCESS_(X, XS, STARTED, EN)                                                  \
-    void bench_##X##_set(const breal *x0, const breal *started0, const breal *en0)              \
-    {                                                                                            \
-        int i_;                                                                                  \
-        for (i_ = 0; i_ < BNX; i_++) {                                                           \
-            (XS)[i_] = x0[i_];                                                                   \
-            (STARTED)[i_] = started0[i_];                                                        \
-        }                                                                                        \
-        for (i_ = 0; i_ < BN; i_++) {                                                            \
-            (EN)[i_] = en0[i_];                                                                  \
-        }                                                                                        \
-    }                                                                                            \
-    void bench_##X##_get(breal *x0)                                                              \
-    {                                                                                            \
-        int i_;                                                                                  \
-        for (i_ = 0; i_ < BNX; i_++) {                                                           \
-            x0[i_] = (XS)[i_];                                                                   \
-        }                                                                                        \
-    }
-
 #endif
 typedef BENCH_REAL breal;
 
