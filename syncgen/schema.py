@@ -9,7 +9,7 @@ from __future__ import annotations
 POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 NONNEGATIVE = {"type": "number", "minimum": 0}
 NUMBER = {"type": "number"}
-POSITION = {"type": "number", "minimum": -1e12, "maximum": 1e12}     # spec.POSITION
+POSITION = {"type": "number", "minimum": -1e12, "maximum": 1e12}     # scenario.POSITION
 
 
 def _per_axis(item: dict, what: str) -> dict:

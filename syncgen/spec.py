@@ -3,7 +3,8 @@
 Every check names the YAML path (and line) of the value it rejects. The meaning, units, range
 and default of every key are documented in docs/spec.md; DESIGN.md's keys are a contract.
 A spec is checked against the published JSON Schema (schema.py, `syncgen schema`) first, then read
-and checked for its semantics here; both report YAML paths.
+and checked for its semantics here; both report YAML paths. The `simulation` and `acceptance`
+sections (the validation scenario and its limits) are read by scenario.py.
 """
 
 from __future__ import annotations
@@ -12,15 +13,21 @@ import dataclasses
 import difflib
 import hashlib
 import math
-import struct
 from pathlib import Path
 
 from .errors import SpecError
-from .model import (MATRIX_MODES, NAMED_MATRICES, SETTLING_BAND, TASK_MODES, Acceptance, Axis,  # noqa: F401
+from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis,  # noqa: F401
                     ConvergenceLaw, Coupling, Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec,
                     StepDisturbance, Task, Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working
 from .reader import Ctx, Map, choice, describe, identifier, number, short, vector
+from .scenario import read_acceptance, read_simulation
 from .yamlload import MAX_BYTES, load_yaml
+
+__all__ = ["FORMAT_VERSION", "MAX_AXES", "load", "loads", "named_matrix", "schema_problem",
+           # the model, re-exported
+           "MATRIX_MODES", "NAMED_MATRICES", "TASK_MODES", "Acceptance", "Axis", "ConvergenceLaw", "Coupling",
+           "Event", "Law", "Loop", "Mode", "Plant", "Reference", "Sensors", "Simulation", "Spec",
+           "StepDisturbance", "Task", "Uncertainty"]
 
 FORMAT_VERSION = 1
 MAX_AXES = 256
@@ -119,21 +126,19 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     elif control_map.has("sync"):
         raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
 
-    simulation = _read_simulation(ctx, top.optional("simulation", {}), n, sample_time)
+    simulation = read_simulation(ctx, top.optional("simulation", {}), n, sample_time)
     if task is not None and "initial_position" not in (top.optional("simulation", {}) or {}):
         # task modes: by default the plant starts at the centre of the domain, where J is regular
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
-    acceptance = _read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None, real)
+    acceptance = read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None, real)
     return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
                 lines=tuple(sorted(ctx.lines.items())), task=task)
 
 
-# positions the simulation starts at or tracks: within what every real type (float too) represents
-POSITION = {"ge": -1e12, "le": 1e12}
 MAX_TASK_AXES = 6       # J(q)^-1 is generated symbolically: a task controller has at most 6 axes
 TASK_FUNCTIONS = frozenset(("sin", "cos", "tan", "exp", "log", "sqrt", "atan2", "abs"))
 
@@ -309,153 +314,3 @@ def _read_loop(ctx: Ctx, value, path: str, n: int, defaults: Loop | None, allow_
     law = pick("law", lambda v: _read_law(ctx, v, f"{path}.law", n))
     gain = pick("observer_gain", lambda v: vector(ctx, v, f"{path}.observer_gain", n, gt=0, param=True))
     return Loop(C, law, gain)
-
-
-def _read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
-    m = Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
-                                        "uncertainty", "initial_position"))
-    duration = number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
-    if duration / ts > 5e7:
-        raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
-    p = Map(ctx, m.optional("plant", {}), "simulation.plant",
-             ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
-    step = None
-    if p.get("step_disturbance") is not None:
-        s = Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
-        step = StepDisturbance(number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
-                               vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
-    plant = Plant(
-        inertia_scale=vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0),
-        viscous=vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
-        coulomb=vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
-        coupling_stiffness=number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
-        load=vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
-        step_disturbance=step)
-
-    r = m.optional("reference", {"type": "constant", "value": 1.0})
-    if not isinstance(r, dict):
-        raise ctx.error("simulation.reference", f"must be a mapping, got {describe(r)}")
-    rtype = choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
-    if rtype == "constant":
-        rm = Map(ctx, r, "simulation.reference", ("type", "value"))
-        reference = Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n,
-                                                 **POSITION), 0.0)
-    else:
-        rm = Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
-        reference = Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n,
-                                                 **POSITION),
-                              number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
-                                      lt=0.5 / ts),
-                              vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n, **POSITION),
-                              vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
-    events = []
-    raw_events = m.optional("events", [])
-    if not isinstance(raw_events, list):
-        raise ctx.error("simulation.events", f"must be a list of events, got {describe(raw_events)}")
-    for i, item in enumerate(raw_events):
-        path = f"simulation.events[{i}]"
-        e = Map(ctx, item, path, ("at", "axis", "tracking"))
-        at = number(ctx, e.required("at"), f"{path}.at", ge=0)
-        if at > duration:
-            raise ctx.error(f"{path}.at", f"{at:g} s is after the end of the simulation "
-                            f"(simulation.duration {duration:g} s): the event would never happen")
-        axis = e.required("axis")
-        if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
-            raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {short(axis)}")
-        events.append(Event(at, axis, choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
-    events.sort(key=lambda ev: ev.at)
-    s = Map(ctx, m.optional("sensors", {}), "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
-    counts = s.get("encoder_counts_per_rad")
-    if counts is not None:
-        counts = number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)
-    velocity = choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
-    bandwidth = number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0)
-    if s.has("bandwidth") and velocity != "filtered_difference":
-        raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
-    default_record = max(ts, min(1e-3, duration / 5000.0))
-    record = number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0)
-    if record < ts:
-        raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
-    if duration / record > 2e6:
-        raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
-    initial = vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n,
-                     **POSITION)
-    return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
-                      _read_uncertainty(ctx, m.optional("uncertainty", {})), initial)
-
-
-UNCERTAIN = {"inertia_scale": {"gt": 0}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},
-             "coupling_stiffness": {"ge": 0}, "load": {}, "step_torque": {}}
-
-
-def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
-    m = Map(ctx, value, "simulation.uncertainty", tuple(UNCERTAIN) + ("seed",))
-    ranges = []
-    for key, bounds in UNCERTAIN.items():
-        if m.get(key) is None:
-            continue
-        path = f"simulation.uncertainty.{key}"
-        pair = m.get(key)
-        if not isinstance(pair, list) or len(pair) != 2:
-            raise ctx.error(path, f"must be a range [low, high], got {describe(pair)}")
-        lo = number(ctx, pair[0], f"{path}[0]", **bounds)
-        hi = number(ctx, pair[1], f"{path}[1]", **bounds)
-        if hi < lo:
-            raise ctx.error(path, f"must be [low, high] with low <= high, got [{lo:g}, {hi:g}]")
-        ranges.append((key, lo, hi))
-    seed = m.optional("seed", 1)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
-        raise ctx.error("simulation.uncertainty.seed", f"must be a whole number >= 0, got {short(seed)}")
-    return Uncertainty(tuple(ranges), seed)
-
-
-def _to_float32(x: float) -> float:
-    """x (within float range: positions are bounded by POSITION) rounded to the nearest float, as the
-    C conversion in a float build does."""
-    return struct.unpack("f", struct.pack("f", x))[0]
-
-
-def _resolution(x: float, real: str) -> float:
-    """The spacing of the real type's numbers at |x| (one unit in the last place)."""
-    if real == "double":
-        return math.ulp(x)
-    return 2.0 ** max(math.frexp(abs(x))[1] - 24, -149) if x else 2.0 ** -149
-
-
-def _read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str) -> Acceptance:
-    keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
-    m = Map(ctx, value, "acceptance", keys)
-    vals = [None if m.get(k) is None else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
-    acc = Acceptance(*vals)
-    # a limit on a figure the simulation never measures would fail every verify: say so now
-    if acc.settling_time_max is not None:
-        if sim.reference.type != "constant":
-            raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
-                            f"reference, and simulation.reference.type is {sim.reference.type!r}")
-        start = sim.initial_position or (0.0,) * len(axes)
-        # the controller sees q and ref in its real type, q through the encoder if there is one: the
-        # settling band, a fraction of the initial error it sees, must be at least the spacing of that
-        # type's numbers there and one encoder count (in a float build a start and a reference that
-        # round to the same float leave no error at all)
-        as_real = _to_float32 if real == "float" else float
-        count = 1.0 / sim.sensors.encoder_counts_per_rad if sim.sensors.encoder_counts_per_rad else 0.0
-        for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
-            if task:                         # task modes: e(0) = h(q0) - ref, known only after design
-                continue
-            where = f"(simulation.reference.value[{k}])"
-            if r == q0:
-                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
-                                f"({r:g}): with no initial error there is no settling time to measure {where}")
-            band = SETTLING_BAND * abs(as_real(r) - as_real(q0))
-            spacing = _resolution(max(abs(r), abs(q0)), real)
-            if band < max(spacing, count):
-                what = (f"one encoder count ({count:.3g} rad)" if count > spacing else
-                        f"the spacing of {real} numbers there ({spacing:.3g} rad)")
-                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts {abs(r - q0):.3g} rad "
-                                f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
-                                f"initial error the controller sees, is {band:.3g} rad, finer than {what}, "
-                                f"so it cannot be measured {where}")
-    if acc.peak_error_max is not None and not sim.events:
-        raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
-                        "simulation.events is empty")
-    return acc
