@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from syncgen.codegen import COULOMB_WIDTH
+from syncgen.emit.codegen import COULOMB_WIDTH
 from syncgen.design import Design
 from syncgen.spec import Law, Mode
 

@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 
 import syncgen
-from syncgen import codegen
-from syncgen.simulate import compile_sim
+from syncgen.emit import codegen
+from syncgen.check.simulate import compile_sim
 
 import numpy_loop
 

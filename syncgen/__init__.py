@@ -9,13 +9,12 @@ Library API (the CLI is a thin layer over it):
     ctl = syncgen.load("generated/<name>")  # the generated C through ctypes: init/step/set_tracking_enabled
 """
 
-__version__ = "0.1.0"
-
-from .errors import EnvironmentProblem, SpecError, SyncgenError  # noqa: E402
-from .spec import load as load_spec, loads as loads_spec  # noqa: E402
-from .design import design  # noqa: E402
-from .api import build, check_build, simulate, verify  # noqa: E402
-from .ccontroller import load  # noqa: E402
+from .api import build, check_build, simulate, verify
+from .design import design
+from .errors import EnvironmentProblem, SpecError, SyncgenError
+from .spec import load as load_spec, loads as loads_spec
+from .toolchain.ccontroller import load
+from .version import __version__
 
 __all__ = ["__version__", "SyncgenError", "SpecError", "EnvironmentProblem", "load_spec", "loads_spec",
            "design", "build", "check_build", "simulate", "verify", "load"]

@@ -4,22 +4,22 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from . import codegen
+from . import emit
+from .check.simulate import SimResult, simulate as _simulate
+from .check.verify import Report, verify as _verify
 from .design import design
-from .simulate import SimResult, simulate as _simulate
-from .model import Spec
-from .verify import Report, verify as _verify
+from .spec.model import Spec
 
 
 def build(spec: Spec, out_dir: str | Path = "generated", on_wait=None) -> Path:
     """Design `spec` and write its C (atomically) to out_dir/<name>/. Returns that folder.
     `on_wait()` is called if another build into out_dir has to finish first."""
-    return codegen.write(codegen.render(design(spec)), Path(out_dir), spec.name, on_wait=on_wait)
+    return emit.write(emit.render(design(spec)), Path(out_dir), spec.name, on_wait=on_wait)
 
 
 def check_build(spec: Spec, out_dir: str | Path = "generated") -> list[str]:
     """The files of out_dir/<name>/ that a build would change (empty: up to date)."""
-    return codegen.stale_files(codegen.render(design(spec)), Path(out_dir) / spec.name)
+    return emit.stale_files(emit.render(design(spec)), Path(out_dir) / spec.name)
 
 
 def simulate(spec: Spec, cc: str | None = None) -> SimResult:

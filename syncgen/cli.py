@@ -12,11 +12,12 @@ from pathlib import Path
 
 import click
 
-from . import __version__, api
+from . import api
 from .errors import EnvironmentProblem, SyncgenError
-from .spec import load
-from .target import summary as target_summary
-from .toolchain import CompileError
+from .spec.loader import load
+from .toolchain.cc import CompileError
+from .toolchain.target import summary as target_summary
+from .version import __version__
 
 
 def _fail(exc: SyncgenError, as_json: bool) -> None:
@@ -106,7 +107,7 @@ def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | 
         csv_path.write_text(result.csv)
         written.append(str(csv_path))
     if plot_dir:
-        from .plots import plot_all
+        from .check.plots import plot_all
         written += [str(p) for p in plot_all(s, result, plot_dir)]
     data = result.metrics.as_dict()
     if as_json:
@@ -126,7 +127,7 @@ def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | 
 @main.command()
 def schema() -> None:
     """Print the JSON Schema of the spec format."""
-    from .schema import SCHEMA
+    from .spec.schema import SCHEMA
     click.echo(json.dumps(SCHEMA, indent=2))
 
 

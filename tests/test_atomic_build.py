@@ -1,7 +1,7 @@
 """`syncgen build` writes its folder atomically and nowhere else (issue 5, CLI contract).
 
-A build is killed with SIGKILL at chosen points inside codegen.write (deterministically: a small
-wrapper patches os.fsync, codegen._exchange, os.rename or shutil.rmtree to kill the process, then
+A build is killed with SIGKILL at chosen points inside emit.output.write (deterministically: a small
+wrapper patches os.fsync, output._exchange, os.rename or shutil.rmtree to kill the process, then
 runs the CLI); the previous output must be untouched, byte for byte, or wholly replaced by the new
 one: never a mix, never a partial folder in its place. Temporary `.<name>.new-*` siblings may
 remain after a SIGKILL; nothing else may. And a build writes only under its -o folder.
@@ -31,7 +31,7 @@ WRAPPER = r'''
 import os, signal, sys
 from pathlib import Path
 
-import syncgen.codegen as cg
+import syncgen.emit.output as cg
 
 where = os.environ["SYNCGEN_TEST_KILL_AT"]
 
@@ -320,7 +320,7 @@ def test_rebuild_replaces_every_file(specs, tmp_path):
 
 def test_fallback_without_renameat2_replaces_the_folder(specs, tmp_path, monkeypatch):
     """The two-rename path (where RENAME_EXCHANGE is missing) also ends with the new folder whole."""
-    from syncgen import codegen
+    from syncgen.emit import output as codegen
     files_old = specs["expected"]["old"]
     files_new = specs["expected"]["new"]
     codegen.write(files_old, tmp_path, NAME)

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from syncgen import cemit
+from syncgen.design import cemit
 
 
 def _carried(expr_of):

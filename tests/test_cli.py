@@ -87,7 +87,7 @@ def test_schema_is_json_and_names_the_spec_keys():
 def test_every_example_spec_validates_against_the_published_schema():
     import jsonschema
 
-    from syncgen.yamlload import load_yaml     # YAML 1.2 numbers (PyYAML alone reads 2.0e4 as a string)
+    from syncgen.spec.yamlload import load_yaml     # YAML 1.2 numbers (PyYAML alone reads 2.0e4 as a string)
 
     schema = json.loads(run("schema").stdout)
     jsonschema.Draft202012Validator.check_schema(schema)

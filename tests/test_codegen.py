@@ -9,8 +9,8 @@ import zipfile
 import pytest
 
 import syncgen
-from syncgen import codegen
-from syncgen.cemit import real_literal
+from syncgen.emit import codegen
+from syncgen.emit.ctext import real_literal
 
 from conftest import ROOT, SPECS
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import ccontroller
+from syncgen.toolchain import ccontroller
 from syncgen.toolchain import STRICT, compile_c
 
 from conftest import ROOT, SPECS

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import target
+from syncgen.toolchain import target
 
 from conftest import ROOT, SPECS
 from embedded import harness

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import ccontroller, codegen
+from syncgen.toolchain import ccontroller
+from syncgen.emit import codegen
 
 from conftest import ROOT
 from embedded import harness

@@ -1,6 +1,6 @@
 """The generated controller on a Cortex-M4F: cross-compiled with tests/embedded/driver.c and
 startup.c, run under QEMU (mps2-an386), its torques compared with the x86 build of the same driver;
-and the footprint `syncgen build` reports for that target (syncgen.target)."""
+and the footprint `syncgen build` reports for that target (syncgen.toolchain.target)."""
 
 import os
 import subprocess
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import target
+from syncgen.toolchain import target
 
 from conftest import ROOT
 from embedded import harness

@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 
-from syncgen import metrics
+from syncgen.check import metrics
 
 T = np.arange(6) * 0.1
 

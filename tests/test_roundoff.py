@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import codegen, roundoff
+from syncgen.emit import codegen
+from syncgen.check import roundoff
 
 from conftest import ROOT
 
-verify = importlib.import_module("syncgen.verify")      # the module (syncgen.verify is the function)
+verify = importlib.import_module("syncgen.check.verify")      # the module (syncgen.verify is the function)
 
 _F32 = {ca.OP_ADD: np.add, ca.OP_SUB: np.subtract, ca.OP_MUL: np.multiply, ca.OP_DIV: np.divide,
         ca.OP_FMIN: np.fmin, ca.OP_FMAX: np.fmax, ca.OP_POW: np.power, ca.OP_CONSTPOW: np.power,

@@ -5,8 +5,9 @@ import copy
 import pytest
 
 import syncgen
-from syncgen import schema, spec
-from syncgen.yamlload import load_yaml
+from syncgen.spec import schema
+from syncgen import spec
+from syncgen.spec.yamlload import load_yaml
 
 from conftest import ROOT, SPECS
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import ccontroller
+from syncgen.toolchain import ccontroller
 
 from conftest import ROOT
 
@@ -126,7 +126,7 @@ def test_independent_client_tracks_the_end_effector_circle(tmp_path, compiler, f
 
 
 def test_task_plots_show_task_coordinates(tmp_path):
-    from syncgen.plots import plot_all
+    from syncgen.check.plots import plot_all
     spec = syncgen.load_spec(ARM)
     paths = plot_all(spec, syncgen.simulate(spec), tmp_path)
     assert [p.name for p in paths] == ["arm2_circle_errors.png", "arm2_circle_torques.png", "arm2_circle_sync.png",

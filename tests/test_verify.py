@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen import ccontroller, certify
+from syncgen.toolchain import ccontroller
+from syncgen.check import certify
 
 from conftest import ROOT
 
-verify_module = importlib.import_module("syncgen.verify")   # syncgen.verify is the function
+verify_module = importlib.import_module("syncgen.check.verify")   # syncgen.verify is the function
 
 
 def spec_of(name, edit=lambda s: s):

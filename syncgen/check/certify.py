@@ -21,8 +21,8 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from .design import Design, design
-from .model import Spec
+from ..design.law import Design, design
+from ..spec.model import Spec
 
 NEUTRAL_TOL = 1e-9          # |z| within this of 1 is a neutral (undamped) mode
 

@@ -7,7 +7,7 @@ import difflib
 import math
 import re
 
-from .errors import SpecError
+from ..errors import SpecError
 from .model import nearest_line
 
 # Magnitude of a controller parameter (the numbers that become constants of the generated C), unless 0:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .toolchain import PORTABLE, STRICT, compile_c
+from .cc import PORTABLE, STRICT, compile_c
 
 _CACHE = Path(tempfile.gettempdir()) / "syncgen-ctypes"
 

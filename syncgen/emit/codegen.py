@@ -1,32 +1,28 @@
-"""Code generation: render the templates around the design's C kernel, write the folder atomically.
+"""Rendering: the templates around the design's C kernel, one table of outputs.
 
-Needs neither YAML nor CasADi: everything comes from the frozen `Design`. The templates only loop
-over values prepared here (`_context`).
+Needs neither YAML nor CasADi: everything comes from the frozen `Design` the design stage hands in
+(read only through its public fields). The templates only loop over values prepared here
+(`_context`). Writing the folder is `output.py`'s.
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
-import ctypes.util
-import errno
 import hashlib
 import json
 import math
-import os
-import shutil
-import tempfile
-from collections.abc import Iterator
 from importlib import resources
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import jinja2
 
-from . import __version__
-from .cemit import real_literal
-from .design import Design
-from .errors import EnvironmentProblem, SyncgenError
-from .model import Law, Mode
+from ..spec.model import Law, Mode
+from ..version import __version__
+from .ctext import real_literal
+from .output import MANIFEST
+
+if TYPE_CHECKING:                     # the type only: emission never imports the design stage
+    from ..design.law import Design
 
 COULOMB_WIDTH = 0.01   # rad/s: Coulomb friction is c tanh(w / COULOMB_WIDTH) in the simulation
 RIG_COUNTS_PER_RAD = 14016.0   # the paper's rig's encoder, when the spec declares none
@@ -39,7 +35,6 @@ OUTPUTS = (
     ("CMakeLists.txt.j2", "CMakeLists.txt"),
     ("make.mk.j2", "{name}.mk"),
 )
-MANIFEST = "manifest.json"
 
 
 def _environment() -> jinja2.Environment:
@@ -177,149 +172,3 @@ def render(d: Design) -> dict[str, bytes]:
     }
     files[MANIFEST] = (json.dumps(manifest, indent=2, sort_keys=True) + "\n").encode("utf-8")
     return files
-
-
-def stale_files(files: dict[str, bytes], target: Path) -> list[str]:
-    """Names of the files that differ from, are missing from, or are extra in `target`."""
-    out = []
-    for fname, data in sorted(files.items()):
-        path = target / fname
-        if not path.is_file() or path.read_bytes() != data:
-            out.append(fname)
-    if target.is_dir():
-        out += sorted(p.name for p in target.iterdir() if p.name not in files)
-    return out
-
-
-def _exchange(a: Path, b: Path) -> bool:
-    """Atomically swap two directories (Linux renameat2 RENAME_EXCHANGE). False if unsupported."""
-    libc_name = ctypes.util.find_library("c")
-    if not libc_name:
-        return False
-    libc = ctypes.CDLL(libc_name, use_errno=True)
-    fn = getattr(libc, "renameat2", None)
-    if fn is None:
-        return False
-    AT_FDCWD, RENAME_EXCHANGE = -100, 2
-    rc = fn(AT_FDCWD, os.fsencode(a), AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
-    return rc == 0
-
-
-# fsync of a folder and flock are not supported everywhere (some file systems, NFS, non-POSIX
-# systems): where they are not, a build still works, without that guarantee
-_UNSUPPORTED = {errno.EINVAL, errno.EBADF, errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EACCES,
-                errno.EPERM, errno.EISDIR}
-
-
-def _fsync_dir(path: Path) -> None:
-    """Make the folder's entries (created files, renames) durable, not only its files' contents."""
-    try:
-        fd = os.open(path, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError as exc:
-        if exc.errno not in _UNSUPPORTED:
-            raise
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def _locked(out_dir: Path, on_wait=None) -> Iterator[bool]:
-    """Hold an exclusive advisory lock on out_dir, so builds into one folder run one at a time;
-    `on_wait()` is called if another build holds it. Yields whether the lock is held (False where
-    the system or file system cannot lock a folder)."""
-    try:
-        import fcntl
-        fd = os.open(out_dir, os.O_RDONLY)
-    except (ImportError, OSError):
-        yield False
-        return
-    try:
-        try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                if on_wait is not None:
-                    on_wait()
-                fcntl.flock(fd, fcntl.LOCK_EX)
-        except OSError as exc:
-            if exc.errno not in _UNSUPPORTED:
-                raise
-            yield False
-            return
-        yield True
-    finally:
-        os.close(fd)                    # releases the lock
-
-
-def _recover(out_dir: Path, target: Path) -> None:
-    """Under the lock: put back the previous output a killed build had moved aside (the two-rename
-    fallback), then remove the temporary folders killed builds left. None belongs to a live build."""
-    name = target.name
-    left = [p for p in out_dir.iterdir() if p.is_dir() and not p.is_symlink()
-            and p.name.startswith((f".{name}.new-", f".{name}.old-"))]
-    old = [p for p in left if p.name.startswith(f".{name}.old-")]
-    if old and not target.exists():
-        keep = max(old, key=lambda p: p.stat().st_mtime)     # the whole previous output, renamed aside
-        os.rename(keep, target)
-        left.remove(keep)
-    for p in left:
-        shutil.rmtree(p, ignore_errors=True)
-
-
-def write(files: dict[str, bytes], out_dir: Path, name: str, on_wait=None) -> Path:
-    """Write `files` as the folder out_dir/name, replacing any previous one atomically.
-
-    The files go to a temporary sibling first; only when all are written and synced is it swapped
-    into place, so a failure or a kill at any point leaves the previous output whole. Builds into
-    one folder take turns on a lock on it (`on_wait()` is called when this one has to wait); each
-    cleans up after a killed one."""
-    out_dir = Path(out_dir)
-    target = out_dir / name
-    try:
-        created = not out_dir.exists()
-        out_dir.mkdir(parents=True, exist_ok=True)
-        if created:
-            _fsync_dir(out_dir.parent)
-        with _locked(out_dir, on_wait) as locked:
-            if target.is_symlink():
-                raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does "
-                                   f"not follow links: remove it, or build into the folder it points to with -o")
-            if locked:
-                _recover(out_dir, target)
-            if target.exists() and not target.is_dir():
-                raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
-            _write_locked(files, out_dir, target)
-            _fsync_dir(out_dir)
-    except OSError as exc:
-        raise EnvironmentProblem(f"cannot write the build into {out_dir}: {exc.strerror or exc}") from None
-    return target
-
-
-def _write_locked(files: dict[str, bytes], out_dir: Path, target: Path) -> None:
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.new-", dir=out_dir))
-    try:
-        for fname, data in files.items():
-            with open(tmp / fname, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
-        os.chmod(tmp, 0o755)
-        _fsync_dir(tmp)
-        if not target.exists():
-            os.rename(tmp, target)
-            return
-        if _exchange(tmp, target):
-            shutil.rmtree(tmp)          # tmp now holds the previous output
-            return
-        old = Path(tempfile.mkdtemp(prefix=f".{target.name}.old-", dir=out_dir))
-        os.rmdir(old)
-        os.rename(target, old)          # not atomic between these two renames: only where
-        os.rename(tmp, target)          # renameat2 is missing (non-Linux)
-        shutil.rmtree(old)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import casadi
 
-from .errors import SpecError
+from ..errors import SpecError
 
 MAX_LENGTH = 2000      # characters
 MAX_TOKENS = 1000

@@ -15,7 +15,7 @@ import hashlib
 import math
 from pathlib import Path
 
-from .errors import SpecError
+from ..errors import SpecError
 from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis,  # noqa: F401
                     ConvergenceLaw, Coupling, Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec,
                     StepDisturbance, Task, Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working

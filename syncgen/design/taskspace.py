@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..errors import SpecError
+from ..spec.model import Spec
 from . import expr
-from .errors import SpecError
-from .model import Spec
 
 GRID_POINTS = 20000
 

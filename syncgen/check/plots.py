@@ -11,8 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..spec.model import Spec
 from .simulate import SimResult
-from .model import Spec
 
 STEADY_FRACTION = 0.6          # the zoomed error panel shows the last 60% of the run
 _SAVE = {"dpi": 120, "format": "png", "metadata": {"Software": None}}

@@ -20,22 +20,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-
-def real_literal(value: float, real: str) -> str:
-    """A C literal of `value` in type `real` ('double' or 'float'), exact round trip.
-
-    >>> real_literal(2500.0, "float"), real_literal(1e-5, "double"), real_literal(-0.5, "float")
-    ('2500.0f', '1e-05', '(-0.5f)')
-    """
-    value = float(value)
-    if not np.isfinite(value):
-        raise ValueError(f"non-finite constant {value} in the control law")
-    text = str(np.float32(value)) if real == "float" else repr(value)
-    if "e" not in text and "." not in text:
-        text += ".0"
-    if real == "float":
-        text += "f"
-    return f"({text})" if text.startswith("-") else text
+from ..emit.ctext import real_literal
 
 
 _BINARY = {ca.OP_ADD: "{0} + {1}", ca.OP_SUB: "{0} - {1}", ca.OP_MUL: "{0} * {1}", ca.OP_DIV: "{0} / {1}",

@@ -32,11 +32,33 @@ class Law(str, enum.Enum):
     FINITE_TIME = "finite_time"
 
 
+# What each kind of axis measures and drives in: (position, velocity, torque or force, inertia or mass).
+UNITS = {"rotary": ("rad", "rad/s", "N m", "kg m^2"), "linear": ("m", "m/s", "N", "kg")}
+
+
 @dataclass(frozen=True)
 class Axis:
     name: str
-    inertia: float                 # nominal a_k, kg m^2
-    torque_limit: float | None     # N m, None: unlimited
+    inertia: float                 # nominal a_k: kg m^2 (rotary) or kg (linear)
+    torque_limit: float | None     # N m (rotary) or N (linear), None: unlimited
+    motion: str = "rotary"         # rotary | linear: sets the units of everything on this axis
+
+    @property
+    def position_unit(self) -> str:
+        return UNITS[self.motion][0]
+
+    @property
+    def velocity_unit(self) -> str:
+        return UNITS[self.motion][1]
+
+    @property
+    def effort_unit(self) -> str:
+        """The unit of the drive's command: N m (torque) on a rotary axis, N (force) on a linear one."""
+        return UNITS[self.motion][2]
+
+    @property
+    def inertia_unit(self) -> str:
+        return UNITS[self.motion][3]
 
 
 @dataclass(frozen=True)
@@ -97,6 +119,14 @@ class Task:
     matrix: tuple[tuple[float, ...], ...] | None
     constants: tuple[tuple[str, float], ...]
     domain: tuple[tuple[float, float], ...]     # per axis; (-inf, inf) where not declared
+    coordinates: tuple[TaskCoordinate, ...] = ()  # name and unit of each h_k (empty: h1.., unit "")
+
+
+@dataclass(frozen=True)
+class TaskCoordinate:
+    """One task coordinate h_k: its name (an identifier) and unit (free text such as m or rad)."""
+    name: str
+    unit: str
 
 
 @dataclass(frozen=True)

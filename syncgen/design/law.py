@@ -1,6 +1,6 @@
 """The design stage: matrices, regularity checks and the whole control step as a CasADi function.
 
-The step is derived in ../shared/DESIGN.md ("The control law, derived"). In short, per sample k:
+The step is derived in docs/derivation.md. In short, per sample k:
 
     tauhat  = xi_d - g_d a w                      disturbance observer estimate (per axis)
     e_z     = G (q - ref),  de_z = G (dq - dref)  control error and its rate
@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..errors import SpecError
+from ..spec.model import Law, Loop, Mode, Spec, TASK_MODES
 from . import cemit, structure, taskspace
-from .errors import SpecError
-from .model import TASK_MODES, Law, Loop, Mode, Spec
 
 COND_WARN = 1.0e3                                   # verify fails above this (exit 1)
 COND_HARD = {"double": 1.0e10, "float": 1.0e5}      # the spec is rejected above this (exit 2)

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .model import SETTLING_BAND
+from ..spec.model import SETTLING_BAND
 
 STEADY_WINDOW = 1.0        # s: steady-state and sync figures are taken over the last second
 

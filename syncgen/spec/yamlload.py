@@ -14,7 +14,7 @@ import re
 
 import yaml
 
-from .errors import SpecError
+from ..errors import SpecError
 
 MAX_BYTES = 1 << 20          # a spec is a page of text; anything bigger is a mistake
 MAX_DEPTH = 32

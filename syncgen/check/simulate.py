@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import codegen, metrics
-from .design import Design
-from .toolchain import PORTABLE, STRICT, compile_c
+from ..design.law import Design
+from ..emit import codegen
+from ..toolchain.cc import PORTABLE, STRICT, compile_c
+from . import metrics
 
 
 @dataclass(frozen=True)

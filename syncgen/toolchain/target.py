@@ -20,8 +20,8 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from .errors import EnvironmentProblem
-from .toolchain import PORTABLE, STRICT, CompileError
+from ..errors import EnvironmentProblem
+from .cc import CompileError, PORTABLE, STRICT
 
 
 @dataclass(frozen=True)

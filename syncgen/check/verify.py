@@ -16,11 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
-from . import ccontroller, certify, codegen, roundoff, sweep as _sweep
-from .design import COND_WARN, Design, design
+from ..design.law import COND_WARN, Design, design
+from ..emit import codegen
+from ..spec.model import Law, Mode, Spec
+from ..toolchain import ccontroller
+from ..toolchain.cc import CompileError, find_cc
+from . import certify, roundoff, sweep as _sweep
 from .simulate import compile_sim, run_sim
-from .model import Law, Mode, Spec
-from .toolchain import CompileError, find_cc
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)

@@ -1,0 +1,11 @@
+"""Checking and simulating a design: `syncgen verify` and `syncgen simulate`.
+
+Owns: the report of checks (`verify`), the linear stability certificate (`certify`), the
+rounding-error bound of the C step (`roundoff`), the compiled validation simulation (`simulate`)
+and its metrics (`metrics`), Monte Carlo sweeps (`sweep`) and plots (`plots`, matplotlib, imported
+only when plots are asked for).
+The library API (`syncgen.api`) calls `verify.verify` and `simulate.simulate`.
+May import: every stage below it (`syncgen.design`, `syncgen.emit`, `syncgen.spec`,
+`syncgen.toolchain`), `syncgen.errors`.
+"""
+
