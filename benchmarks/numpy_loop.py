@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from syncgen.emit.codegen import COULOMB_WIDTH
-from syncgen.design import Design
+from syncgen.synthesis import Design
 from syncgen.spec import Law, Mode
 
 

@@ -39,7 +39,7 @@ def report(cfgs: list[Config], sim: dict | None, meta: dict) -> tuple[str, dict]
                "measured within each repetition (back to back); instructions per step (Ir) from callgrind. "
                "a = syncgen `sg_step` (public API, with its finite checks), a' = syncgen kernel only "
                "(`sg__law` + state copy), b = CasADi CodeGenerator `step` of the same design (+ state copy), "
-               "b0 = CasADi CodeGenerator of the law designed with dense matrix products (`syncgen.design.structure.dense()`, "
+               "b0 = CasADi CodeGenerator of the law designed with dense matrix products (`syncgen.synthesis.structure.dense()`, "
                "+ state copy), c = hand-written dense C.\n")
     head = ("| mode | real | n | a ns | a' ns | b ns | b0 ns | c ns | a/b | a'/b | a/b0 | a/c | a Ir | a' Ir | b Ir | "
             "b0 Ir | c Ir | a/b Ir | a'/b Ir | a/b0 Ir | check (max rel err) |")

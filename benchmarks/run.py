@@ -11,7 +11,7 @@ What it measures (benchmarks/README.md has the details):
        (a') syncgen's straight-line kernel alone (the static `<name>__law` plus the state copy),
        (b)  CasADi's CodeGenerator output of the same function d.step, called through `step(arg, res, iw, w, mem)`,
        (b0) CasADi's CodeGenerator output of the law designed with dense matrix products
-            (syncgen.design.structure.dense(): the step CasADi gives without syncgen's structure),
+            (syncgen.synthesis.structure.dense(): the step CasADi gives without syncgen's structure),
        (c)  a hand-written dense C step of the same law (benchmarks/c/dense_step.c),
      all compiled the same way (same compiler, -std=c99 -O2 -ffp-contract=off) into one harness,
      after checking that they give the same torques and next states as d.step evaluated by CasADi;
@@ -44,7 +44,8 @@ CSRC = HERE / "c"
 sys.path.insert(0, str(HERE))
 
 import syncgen  # noqa: E402
-from syncgen import codegen, structure  # noqa: E402
+from syncgen.emit import codegen  # noqa: E402
+from syncgen.synthesis import structure  # noqa: E402
 from syncgen.emit.ctext import real_literal  # noqa: E402
 from syncgen.toolchain import find_cc  # noqa: E402
 

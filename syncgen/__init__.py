@@ -10,7 +10,7 @@ Library API (the CLI is a thin layer over it):
 """
 
 from .api import build, check_build, simulate, verify
-from .design import design
+from .synthesis import design
 from .errors import EnvironmentProblem, SpecError, SyncgenError
 from .spec import load as load_spec, loads as loads_spec
 from .toolchain.ccontroller import load

@@ -13,7 +13,7 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 LINT = [sys.executable, "-c", "import sys; from importlinter.cli import lint_imports_command; "
         "sys.argv = ['lint-imports', '--no-logo', '--no-cache']; lint_imports_command()"]
-STAGES = ("spec", "design", "emit", "check", "toolchain")
+STAGES = ("spec", "synthesis", "emit", "check", "toolchain")
 
 
 def lint(root: Path) -> subprocess.CompletedProcess:
@@ -29,7 +29,7 @@ def test_import_contracts_hold():
 
 @pytest.mark.parametrize("module, line, broken", [
     # emission reaching into the design stage at run time (it gets the Design handed in)
-    ("emit/codegen.py", "from ..design import law as _law", "stages import downwards only"),
+    ("emit/codegen.py", "from ..synthesis import law as _law", "stages import downwards only"),
     # the version taken from the package, whose __init__ imports the whole API
     ("emit/codegen.py", "from .. import __version__ as _v", "stages import downwards only"),
     # reading the spec must not pull in CasADi
@@ -60,6 +60,20 @@ def python_files():
     return sorted((ROOT / "syncgen").rglob("*.py"))
 
 
+def test_no_module_over_400_lines_no_function_over_80():
+    long_modules, long_functions = [], []
+    for path in python_files():
+        text = path.read_text()
+        if len(text.splitlines()) > 400:
+            long_modules.append(f"{path.relative_to(ROOT)}: {len(text.splitlines())} lines")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                length = node.end_lineno - node.lineno + 1
+                if length > 80:
+                    long_functions.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name}: {length} lines")
+    assert not long_modules and not long_functions, long_modules + long_functions
+
+
 def test_public_import_paths():
     import syncgen
     import syncgen.spec
@@ -69,6 +83,22 @@ def test_public_import_paths():
     for name in ("load", "loads", "named_matrix", "Spec", "Mode", "Law"):
         assert hasattr(syncgen.spec, name), name
     assert callable(syncgen.verify) and callable(syncgen.simulate)
+
+
+def test_no_api_name_shadows_a_stage():
+    """`import syncgen.<stage>.<module>` works for every module: no name the package exports (such as
+    the function syncgen.design) hides a stage's package."""
+    import importlib
+    import types
+
+    import syncgen
+    for stage in STAGES:
+        assert isinstance(getattr(syncgen, stage), types.ModuleType), stage
+        for path in sorted((ROOT / "syncgen" / stage).glob("*.py")):
+            if path.stem != "__init__":
+                name = f"syncgen.{stage}.{path.stem}"
+                exec(f"import {name} as _m", {})          # the statement form, which walks attributes
+                assert importlib.import_module(name).__name__ == name
 
 
 def test_docs_name_no_file_outside_the_project():

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from syncgen.design import cemit
+from syncgen.synthesis import cemit
 
 
 def _carried(expr_of):

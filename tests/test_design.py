@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen.design.law import injection_gain, singular_scales
+from syncgen.synthesis.law import injection_gain, singular_scales
 from syncgen.spec import named_matrix
 
 BASE = """

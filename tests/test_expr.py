@@ -1,4 +1,4 @@
-"""The task-function expression language (syncgen.design.expr): correct values, and no way out of the sandbox."""
+"""The task-function expression language (syncgen.synthesis.expr): correct values, and no way out of the sandbox."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from syncgen.errors import SpecError
-from syncgen.design.expr import MAX_DEPTH, MAX_LENGTH, MAX_TOKENS, parse
+from syncgen.synthesis.expr import MAX_DEPTH, MAX_LENGTH, MAX_TOKENS, parse
 
 NAMES = ("q1", "q2")
 CONSTANTS = {"l1": 0.7, "l2": 0.45, "N": 100.0}
@@ -213,7 +213,7 @@ def test_non_string_input_is_rejected(value):
 def test_no_eval_machinery_in_the_module():
     import inspect
 
-    import syncgen.design.expr as module
+    import syncgen.synthesis.expr as module
 
     code = inspect.getsource(module)
     assert not re.search(r"(?<![\w.])(eval|exec|compile|__import__|getattr|setattr)\s*\(", code)

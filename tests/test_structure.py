@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import syncgen
-from syncgen.design import cemit, structure
+from syncgen.synthesis import cemit, structure
 from syncgen.spec import named_matrix
 from syncgen.toolchain import find_cc
 

@@ -1,5 +1,5 @@
 /* (b0) CasADi's CodeGenerator output of the same law with its matrix products built dense
- *      (syncgen.design.structure.dense(): CasADi without syncgen's structure), the function dstep
+ *      (syncgen.synthesis.structure.dense(): CasADi without syncgen's structure), the function dstep
  *      (glue_casadi_body.h has the wrapper). */
 #include "casd_step.h"
 #define CAS_FN dstep

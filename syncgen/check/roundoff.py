@@ -19,6 +19,8 @@ all rounding error.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 
@@ -36,8 +38,160 @@ _COMPARE = {ca.OP_LT: np.less, ca.OP_LE: np.less_equal, ca.OP_EQ: np.equal, ca.O
 
 
 def _erf(x):
+    """erf elementwise (numpy has none)."""
     from math import erf
     return np.vectorize(erf, otypes=[float])(x)
+
+
+_ARITHMETIC = {ca.OP_ASSIGN, ca.OP_ADD, ca.OP_SUB, ca.OP_MUL, ca.OP_DIV, ca.OP_INV, ca.OP_NEG, ca.OP_TWICE,
+               ca.OP_SQ}
+_LOGIC = set(_COMPARE) | {ca.OP_NOT, ca.OP_AND, ca.OP_OR, ca.OP_IF_ELSE_ZERO, ca.OP_FMIN, ca.OP_FMAX}
+_LIBRARY2 = {ca.OP_POW, ca.OP_CONSTPOW, ca.OP_HYPOT, ca.OP_ATAN2, ca.OP_COPYSIGN, ca.OP_FMOD}
+
+
+@dataclass(frozen=True)
+class _Real:
+    """The real type's rounding: unit roundoff u, underflow eta, and the number of samples."""
+    u: float
+    eta: float
+    samples: int
+
+    def rounded(self, v, e):
+        """The rounding of a correctly rounded result v, already off by e."""
+        return self.u * (np.abs(v) + e) + self.eta
+
+
+def _flips(v, e):
+    """Can the truth value (v != 0) change within the error?"""
+    return (e > 0) & (np.abs(v) <= e)
+
+
+def _arithmetic(op, a, ea, b, eb, r: _Real):
+    """(value, error) of + - * / 1/x -x 2x x^2 and assignment: exact propagation, one rounding."""
+    if op == ca.OP_ASSIGN:
+        v, e = a, ea
+    elif op in (ca.OP_ADD, ca.OP_SUB):
+        v = a + b if op == ca.OP_ADD else a - b
+        e = ea + eb
+        e = e + r.rounded(v, e)
+    elif op == ca.OP_MUL:
+        v = a * b
+        e = np.abs(b) * ea + np.abs(a) * eb + ea * eb
+        e = e + r.rounded(v, e)
+    elif op == ca.OP_DIV:
+        v = a / b
+        room = np.abs(b) - eb
+        e = np.where(room > 0, (ea + np.abs(v) * eb) / room, np.inf)
+        e = e + r.rounded(v, e)
+    elif op == ca.OP_INV:
+        v = 1.0 / a
+        room = np.abs(a) - ea
+        e = np.where(room > 0, ea / (np.abs(a) * room), np.inf)
+        e = e + r.rounded(v, e)
+    elif op == ca.OP_NEG:
+        v, e = -a, ea
+    elif op == ca.OP_TWICE:
+        v, e = 2.0 * a, 2.0 * ea
+    else:                                                       # OP_SQ
+        v = a * a
+        e = 2.0 * np.abs(a) * ea + ea * ea
+        e = e + r.rounded(v, e)
+    return v, e
+
+
+def _elementary(op, a, ea, r: _Real):
+    """(value, error) of a one-argument library function: monotone or convex, Lipschitz, or a step."""
+    if op in _F1 or op == ca.OP_ERF:
+        # monotone or convex on any interval of its domain: the extreme deviation from f(a)
+        # over [a - ea, a + ea] is at an end
+        f = _F1.get(op, _erf)
+        v = f(a)
+        e = np.maximum(np.abs(f(a + ea) - v), np.abs(f(a - ea) - v))
+        if op == ca.OP_TAN:                             # a pole inside the interval: unbounded
+            e = np.where(np.floor((a - ea) / np.pi - 0.5) != np.floor((a + ea) / np.pi - 0.5), np.inf, e)
+        e = e + (0.0 if op == ca.OP_FABS else LIBM_ULPS) * r.rounded(v, e)
+    elif op in _LIPSCHITZ_1:
+        v = _LIPSCHITZ_1[op](a)
+        e = np.minimum(ea, 2.0)
+        e = e + LIBM_ULPS * r.rounded(v, e)
+    else:                                                       # _STEP
+        f = _STEP[op]
+        v = f(a)
+        e = np.abs(f(a + ea) - f(a - ea))
+    return v, e
+
+
+def _logic(op, a, ea, b, eb):
+    """(value, error) of a comparison, a logical operation, a selection or fmin/fmax: exact, but a
+    decision within the operands' errors passes on the whole jump."""
+    if op in _COMPARE:
+        v = _COMPARE[op](a, b).astype(float)
+        e = ((ea + eb > 0) & (np.abs(a - b) <= ea + eb)).astype(float)
+    elif op == ca.OP_NOT:
+        v, e = (a == 0).astype(float), _flips(a, ea).astype(float)
+    elif op in (ca.OP_AND, ca.OP_OR):
+        v = ((a != 0) & (b != 0) if op == ca.OP_AND else (a != 0) | (b != 0)).astype(float)
+        e = (_flips(a, ea) | _flips(b, eb)).astype(float)
+    elif op == ca.OP_IF_ELSE_ZERO:
+        v = np.where(a != 0, b, 0.0)
+        e = np.where(_flips(a, ea), np.abs(b) + eb, np.where(a != 0, eb, 0.0))
+    else:                                                       # OP_FMIN, OP_FMAX
+        v = np.fmin(a, b) if op == ca.OP_FMIN else np.fmax(a, b)
+        # exact, and 1-Lipschitz in the max norm; where the choice is decided, the chosen error
+        a_wins = (a - ea > b + eb) if op == ca.OP_FMAX else (a + ea < b - eb)
+        b_wins = (b - eb > a + ea) if op == ca.OP_FMAX else (b + eb < a - ea)
+        e = np.where(a_wins, ea, np.where(b_wins, eb, np.maximum(ea, eb)))
+    return v, e
+
+
+def _library2(op, a, ea, b, eb, r: _Real):
+    """(value, error) of a two-argument library function: pow, hypot, atan2, copysign, fmod."""
+    if op in (ca.OP_POW, ca.OP_CONSTPOW):
+        # monotone in each argument where defined: the extremes over the box are at its corners
+        v = np.power(a, b)
+        e = np.zeros(r.samples)
+        for sa in (-1.0, 1.0):
+            for sb in (-1.0, 1.0):
+                e = np.maximum(e, np.abs(np.power(a + sa * ea, b + sb * eb) - v))
+        # a base that may be 0 under a negative exponent: unbounded (the corners miss the pole)
+        e = np.where((np.abs(a) <= ea) & (b - eb < 0), np.inf, e)
+        e = e + LIBM_ULPS * r.rounded(v, e)
+    elif op == ca.OP_HYPOT:
+        v = np.hypot(a, b)
+        e = ea + eb
+        e = e + LIBM_ULPS * r.rounded(v, e)
+    elif op == ca.OP_ATAN2:
+        v = np.arctan2(a, b)
+        room = np.hypot(a, b) - (ea + eb)
+        e = np.where(room > 0, (ea + eb) / room, np.inf)
+        e = e + np.where((b - eb < 0) & (np.abs(a) <= ea), 2.0 * np.pi, 0.0)   # across the branch cut
+        e = e + LIBM_ULPS * r.rounded(v, e)
+    elif op == ca.OP_COPYSIGN:
+        v = np.copysign(a, b)
+        e = np.where(_flips(b, eb), 2.0 * np.abs(a) + ea, ea)
+    else:                                                       # OP_FMOD
+        v = np.fmod(a, b)
+        q = np.trunc(a / b)
+        same = np.ones(r.samples, bool)
+        for sa in (-1.0, 1.0):
+            for sb in (-1.0, 1.0):
+                same &= np.trunc((a + sa * ea) / (b + sb * eb)) == q
+        e = np.where(same & (np.abs(b) > eb), ea + np.abs(q) * eb, np.inf)
+        e = e + r.rounded(v, e)
+    return v, e
+
+
+def _operation(op, a, ea, b, eb, r: _Real):
+    """(value, error bound) of one operation on operands a, b known to within ea, eb."""
+    if op in _ARITHMETIC:
+        return _arithmetic(op, a, ea, b, eb, r)
+    if op in _F1 or op == ca.OP_ERF or op in _LIPSCHITZ_1 or op in _STEP:
+        return _elementary(op, a, ea, r)
+    if op in _LOGIC:
+        return _logic(op, a, ea, b, eb)
+    if op in _LIBRARY2:
+        return _library2(op, a, ea, b, eb, r)
+    raise NotImplementedError(f"CasADi operation {op} has no rounding-error rule")
 
 
 def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -46,20 +200,13 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
     args[i]: (samples, nnz_in(i)), the inputs as the C step receives them (already in its real type,
     so exact). Returns per output (samples, nnz_out(o)) arrays of values and of bounds (inf where no
     finite bound exists, e.g. a division by a value within its error of zero)."""
-    u, eta = UNIT_ROUNDOFF[real], UNDERFLOW[real]
     samples = args[0].shape[0]
+    r = _Real(UNIT_ROUNDOFF[real], UNDERFLOW[real], samples)
     val: dict[int, np.ndarray] = {}
     err: dict[int, np.ndarray] = {}
     out_val = [np.zeros((samples, fun.nnz_out(o))) for o in range(fun.n_out())]
     out_err = [np.zeros((samples, fun.nnz_out(o))) for o in range(fun.n_out())]
     zero = np.zeros(samples)
-
-    def rounded(v, e):                   # the rounding of a correctly rounded result v, already off by e
-        return u * (np.abs(v) + e) + eta
-
-    def flips(v, e):                     # can the truth value (v != 0) change within the error?
-        return (e > 0) & (np.abs(v) <= e)
-
     with np.errstate(all="ignore"):
         for k in range(fun.n_instructions()):
             op = fun.instruction_id(k)
@@ -78,102 +225,7 @@ def bounds(fun: ca.Function, args: list[np.ndarray], real: str) -> tuple[list[np
                 continue
             a, ea = val[i[0]], err[i[0]]
             b, eb = (val[i[1]], err[i[1]]) if len(i) > 1 and i[1] in val else (None, None)
-            if op == ca.OP_ASSIGN:
-                v, e = a, ea
-            elif op in (ca.OP_ADD, ca.OP_SUB):
-                v = a + b if op == ca.OP_ADD else a - b
-                e = ea + eb
-                e = e + rounded(v, e)
-            elif op == ca.OP_MUL:
-                v = a * b
-                e = np.abs(b) * ea + np.abs(a) * eb + ea * eb
-                e = e + rounded(v, e)
-            elif op == ca.OP_DIV:
-                v = a / b
-                room = np.abs(b) - eb
-                e = np.where(room > 0, (ea + np.abs(v) * eb) / room, np.inf)
-                e = e + rounded(v, e)
-            elif op == ca.OP_INV:
-                v = 1.0 / a
-                room = np.abs(a) - ea
-                e = np.where(room > 0, ea / (np.abs(a) * room), np.inf)
-                e = e + rounded(v, e)
-            elif op == ca.OP_NEG:
-                v, e = -a, ea
-            elif op == ca.OP_TWICE:
-                v, e = 2.0 * a, 2.0 * ea
-            elif op == ca.OP_SQ:
-                v = a * a
-                e = 2.0 * np.abs(a) * ea + ea * ea
-                e = e + rounded(v, e)
-            elif op in _F1 or op == ca.OP_ERF:
-                # monotone or convex on any interval of its domain: the extreme deviation from f(a)
-                # over [a - ea, a + ea] is at an end
-                f = _F1.get(op, _erf)
-                v = f(a)
-                e = np.maximum(np.abs(f(a + ea) - v), np.abs(f(a - ea) - v))
-                if op == ca.OP_TAN:                             # a pole inside the interval: unbounded
-                    e = np.where(np.floor((a - ea) / np.pi - 0.5) != np.floor((a + ea) / np.pi - 0.5), np.inf, e)
-                e = e + (0.0 if op == ca.OP_FABS else LIBM_ULPS) * rounded(v, e)
-            elif op in _LIPSCHITZ_1:
-                v = _LIPSCHITZ_1[op](a)
-                e = np.minimum(ea, 2.0)
-                e = e + LIBM_ULPS * rounded(v, e)
-            elif op in _STEP:
-                f = _STEP[op]
-                v = f(a)
-                e = np.abs(f(a + ea) - f(a - ea))
-            elif op in _COMPARE:
-                v = _COMPARE[op](a, b).astype(float)
-                e = ((ea + eb > 0) & (np.abs(a - b) <= ea + eb)).astype(float)
-            elif op == ca.OP_NOT:
-                v, e = (a == 0).astype(float), flips(a, ea).astype(float)
-            elif op in (ca.OP_AND, ca.OP_OR):
-                v = ((a != 0) & (b != 0) if op == ca.OP_AND else (a != 0) | (b != 0)).astype(float)
-                e = (flips(a, ea) | flips(b, eb)).astype(float)
-            elif op == ca.OP_IF_ELSE_ZERO:
-                v = np.where(a != 0, b, 0.0)
-                e = np.where(flips(a, ea), np.abs(b) + eb, np.where(a != 0, eb, 0.0))
-            elif op in (ca.OP_FMIN, ca.OP_FMAX):
-                v = np.fmin(a, b) if op == ca.OP_FMIN else np.fmax(a, b)
-                # exact, and 1-Lipschitz in the max norm; where the choice is decided, the chosen error
-                a_wins = (a - ea > b + eb) if op == ca.OP_FMAX else (a + ea < b - eb)
-                b_wins = (b - eb > a + ea) if op == ca.OP_FMAX else (b + eb < a - ea)
-                e = np.where(a_wins, ea, np.where(b_wins, eb, np.maximum(ea, eb)))
-            elif op in (ca.OP_POW, ca.OP_CONSTPOW):
-                # monotone in each argument where defined: the extremes over the box are at its corners
-                v = np.power(a, b)
-                e = np.zeros(samples)
-                for sa in (-1.0, 1.0):
-                    for sb in (-1.0, 1.0):
-                        e = np.maximum(e, np.abs(np.power(a + sa * ea, b + sb * eb) - v))
-                # a base that may be 0 under a negative exponent: unbounded (the corners miss the pole)
-                e = np.where((np.abs(a) <= ea) & (b - eb < 0), np.inf, e)
-                e = e + LIBM_ULPS * rounded(v, e)
-            elif op == ca.OP_HYPOT:
-                v = np.hypot(a, b)
-                e = ea + eb
-                e = e + LIBM_ULPS * rounded(v, e)
-            elif op == ca.OP_ATAN2:
-                v = np.arctan2(a, b)
-                room = np.hypot(a, b) - (ea + eb)
-                e = np.where(room > 0, (ea + eb) / room, np.inf)
-                e = e + np.where((b - eb < 0) & (np.abs(a) <= ea), 2.0 * np.pi, 0.0)   # across the branch cut
-                e = e + LIBM_ULPS * rounded(v, e)
-            elif op == ca.OP_COPYSIGN:
-                v = np.copysign(a, b)
-                e = np.where(flips(b, eb), 2.0 * np.abs(a) + ea, ea)
-            elif op == ca.OP_FMOD:
-                v = np.fmod(a, b)
-                q = np.trunc(a / b)
-                same = np.ones(samples, bool)
-                for sa in (-1.0, 1.0):
-                    for sb in (-1.0, 1.0):
-                        same &= np.trunc((a + sa * ea) / (b + sb * eb)) == q
-                e = np.where(same & (np.abs(b) > eb), ea + np.abs(q) * eb, np.inf)
-                e = e + rounded(v, e)
-            else:
-                raise NotImplementedError(f"CasADi operation {op} has no rounding-error rule")
+            v, e = _operation(op, a, ea, b, eb, r)
             val[o[0]] = v
             err[o[0]] = np.where(np.isnan(e), np.inf, e)
     return out_val, out_err

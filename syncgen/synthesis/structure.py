@@ -27,6 +27,7 @@ Forms, cheapest found wins (`plan(M).kind` names it):
   cost an addition or subtraction only.
 
 `dense()` switches the structure off (the plain CasADi product), for references and benchmarks.
+The SX the plans build (linear combinations, the transform) is written by `lincomb`.
 """
 
 from __future__ import annotations
@@ -34,10 +35,13 @@ from __future__ import annotations
 import itertools
 from contextlib import contextmanager
 from dataclasses import dataclass
+from functools import partial
 from typing import Callable
 
 import casadi as ca
 import numpy as np
+
+from .lincomb import combine_rows, hadamard_cost, hadamard_rows, lincomb_cost
 
 TOL = 1e-12          # accepted reconstruction error, relative to the largest entry of the row
 AMPLIFICATION = 4.0  # accepted growth of the rounding-error bound over the dense product's
@@ -47,6 +51,7 @@ _SNAP = 8 * np.finfo(float).eps   # coefficients this close (relative) to a "nic
 # ---------------------------------------------------------------------------------------- helpers
 
 def is_power_of_two(n: int) -> bool:
+    """Is n one of 1, 2, 4, 8, ...?"""
     return n >= 1 and n & (n - 1) == 0
 
 
@@ -77,79 +82,6 @@ def omega_inverse(alpha: float, n: int) -> np.ndarray:
     return (np.eye(n) - alpha * X + alpha ** 2 * X2 - alpha ** 3 * X3) / (1.0 - (-1.0) ** m * alpha ** 4 * n ** 2)
 
 
-def fwht(u: list) -> list:
-    """H u for the Sylvester-Hadamard H, by the in-place butterfly: n log2 n additions/subtractions."""
-    u = list(u)
-    n = len(u)
-    h = 1
-    while h < n:
-        for start in range(0, n, 2 * h):
-            for j in range(start, start + h):
-                a, b = u[j], u[j + h]
-                u[j], u[j + h] = a + b, a - b
-        h *= 2
-    return u
-
-
-def _lincomb_groups(terms):
-    """Group (coef, x) terms by |coef| (first appearance order): [(magnitude, [(sign, x), ...]), ...]."""
-    groups: dict[float, list] = {}
-    for c, x in terms:
-        groups.setdefault(abs(c), []).append((1 if c > 0 else -1, x))
-    return list(groups.items())
-
-
-def lincomb_cost(coefs) -> int:
-    """Operations of `lincomb` for these non-zero coefficients."""
-    coefs = [c for c in coefs if c != 0]
-    if not coefs:
-        return 0
-    mags = {abs(c) for c in coefs}
-    cost = len(coefs) - 1 + sum(1 for m in mags if m != 1.0)
-    if all(c < 0 for c in coefs) and mags == {1.0}:
-        cost += 1                                 # the one negation left
-    return cost
-
-
-def lincomb(terms) -> ca.SX:
-    """sum coef * x over (coef, x) terms: zero coefficients skipped, +-1 ones as additions and
-    subtractions, one multiplication per distinct magnitude: c (x1 - x2 + ...)."""
-    terms = [(float(c), x) for c, x in terms if c != 0]
-    if not terms:
-        return ca.SX(0)
-    parts = []                    # (sign, expr)
-    for mag, members in _lincomb_groups(terms):
-        pos = [x for s, x in members if s > 0]
-        neg = [x for s, x in members if s < 0]
-        if pos:
-            acc, sign = pos[0], 1
-            for x in pos[1:]:
-                acc = acc + x
-            for x in neg:
-                acc = acc - x
-        else:
-            acc, sign = neg[0], -1
-            for x in neg[1:]:
-                acc = acc + x
-        parts.append([sign, mag, acc])
-    if all(p[0] < 0 for p in parts):
-        scaled = next((p for p in parts if p[1] != 1.0), None)
-        if scaled is not None:                    # fold the sign into one multiplication
-            scaled[0], scaled[1] = 1, -scaled[1]
-    exprs = [(s, acc if m == 1.0 else m * acc) for s, m, acc in parts]
-    first = next((k for k, (s, _) in enumerate(exprs) if s > 0), None)
-    if first is None:
-        total = exprs[0][1]
-        for _, e in exprs[1:]:
-            total = total + e
-        return -total
-    total = exprs[first][1]
-    for k, (s, e) in enumerate(exprs):
-        if k != first:
-            total = total + e if s > 0 else total - e
-    return total
-
-
 def _row_ok(M: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Per row: does R reconstruct M to TOL relative to the row's largest entry (zero rows exactly)?"""
     scale = np.max(np.abs(M), axis=1) if M.shape[1] else np.zeros(M.shape[0])
@@ -158,6 +90,7 @@ def _row_ok(M: np.ndarray, R: np.ndarray) -> np.ndarray:
 
 
 def _snap(c: float, nice) -> float:
+    """c, or the first of the `nice` values within _SNAP of it (relative)."""
     for v in nice:
         if abs(c - v) <= _SNAP * abs(v):
             return float(v)
@@ -190,16 +123,14 @@ def _unify_magnitudes(M: np.ndarray) -> np.ndarray:
 
 
 def _general(M: np.ndarray) -> Plan:
+    """Per row the non-zero entries only, equal magnitudes sharing a product (`zero`, `diagonal`, `general`)."""
     M = _unify_magnitudes(M)
     rows = [[(float(M[i, j]), j) for j in range(M.shape[1]) if M[i, j] != 0] for i in range(M.shape[0])]
     cost = sum(lincomb_cost([c for c, _ in row]) for row in rows)
     nnz = sum(len(r) for r in rows)
     kind = "zero" if nnz == 0 else (
         "diagonal" if M.shape[0] == M.shape[1] and all(j == i for i, r in enumerate(rows) for _, j in r) else "general")
-
-    def build(v):
-        return [lincomb([(c, v[j]) for c, j in row]) for row in rows]
-    return Plan(kind, cost, build)
+    return Plan(kind, cost, partial(combine_rows, rows))
 
 
 def _scale_columns(M: np.ndarray, H: np.ndarray) -> list[np.ndarray]:
@@ -331,14 +262,37 @@ def _amplification(M: np.ndarray, dr: np.ndarray, rows) -> float:
     return worst
 
 
+def _reconstruction(rows, H: np.ndarray) -> np.ndarray:
+    """The matrix the fitted rows evaluate, before the right diagonal: row i from u_i, w_i, u_r, w_r."""
+    n = H.shape[0]
+    mask = n - 1
+    eye = np.eye(n)
+    R = np.zeros((n, n))
+    for i, terms in enumerate(rows):
+        r = mask ^ i
+        vecs = (eye[i], H[i], eye[r], H[r])
+        for c, t in terms:
+            R[i] += c * vecs[t]
+    return R
+
+
+def _dominant_magnitude(rows) -> float | None:
+    """The most frequent coefficient magnitude of the fit (1 among equals), None for no coefficient."""
+    mags: dict[float, int] = {}
+    for terms in rows:
+        for c, _ in terms:
+            mags[abs(c)] = mags.get(abs(c), 0) + 1
+    if not mags:
+        return None
+    return max(mags, key=lambda m: (mags[m], m == 1.0))
+
+
 def _hadamard(M: np.ndarray) -> Plan | None:
+    """The cheapest exact Hadamard-family plan for M over the candidate right diagonals, or None."""
     n = M.shape[0]
     if M.shape != (n, n) or n < 2 or not is_power_of_two(n):
         return None
     H = sylvester(n)
-    mask = n - 1
-    eye = np.eye(n)
-    log2n = n.bit_length() - 1
     queue = [np.ones(n)] + _scale_columns(M, H)
     tried: list[np.ndarray] = []
     best = None
@@ -351,42 +305,20 @@ def _hadamard(M: np.ndarray) -> Plan | None:
         if rows is None:
             continue
         # the exact check of the whole plan, as it will be evaluated
-        R = np.zeros((n, n))
-        for i, terms in enumerate(rows):
-            r = mask ^ i
-            vecs = (eye[i], H[i], eye[r], H[r])
-            for c, t in terms:
-                R[i] += c * vecs[t]
+        R = _reconstruction(rows, H)
         if not np.all(_row_ok(M, R * dr[None, :])) or _amplification(M, dr, rows) > AMPLIFICATION:
             continue
-        uses_w = any(t in (1, 3) for terms in rows for _, t in terms)
-        cost = (sum(lincomb_cost([c for c, _ in terms]) for terms in rows)
-                + (n * log2n if uses_w else 0) + sum(lincomb_cost([d]) for d in dr))
+        cost = hadamard_cost(dr, rows)
         if best is None or cost < best[0]:
-            best = (cost, dr, rows, uses_w)
+            best = (cost, dr, rows)
         # rescaled so that the most frequent coefficient magnitude becomes 1 (its products vanish)
-        mags: dict[float, int] = {}
-        for terms in rows:
-            for c, _ in terms:
-                mags[abs(c)] = mags.get(abs(c), 0) + 1
-        if mags:
-            kappa = max(mags, key=lambda m: (mags[m], m == 1.0))
-            if kappa != 1.0:
-                queue.append(dr * kappa)
+        kappa = _dominant_magnitude(rows)
+        if kappa is not None and kappa != 1.0:
+            queue.append(dr * kappa)
     if best is None:
         return None
-    cost, dr, rows, uses_w = best
-
-    def build(v):
-        u = [x if d == 1.0 else lincomb([(float(d), x)]) for d, x in zip(dr, v)]
-        w = fwht(u) if uses_w else None
-        out = []
-        for i, terms in enumerate(rows):
-            r = mask ^ i
-            pick = (u[i], w[i] if uses_w else None, u[r], w[r] if uses_w else None)
-            out.append(lincomb([(c, pick[t]) for c, t in terms]))
-        return out
-    return Plan("hadamard", cost, build)
+    cost, dr, rows = best
+    return Plan("hadamard", cost, partial(hadamard_rows, dr, rows))
 
 
 def plan(M) -> Plan:

@@ -16,6 +16,7 @@ fmin/fmax against a non-zero constant become a comparison, with exactly the libr
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import casadi as ca
 import numpy as np
@@ -102,14 +103,63 @@ def carried_inputs(fun: ca.Function, output: int, real: str = "double") -> list[
     return [[bool(reached >> (offset[i] + k) & 1) for k in range(fun.nnz_in(i))] for i in range(fun.n_in())]
 
 
+@lru_cache(maxsize=None)
+def _words(real: str) -> tuple[str, str, str, str]:
+    """The math-function suffix and the literals 0, 1 and 2 in `real`."""
+    return ("f" if real == "float" else "", *(real_literal(v, real) for v in (0.0, 1.0, 2.0)))
+
+
+def _expression(op: int, arg: list[str], const: dict[str, float], real: str) -> str:
+    """The C expression of one operation on the operand texts `arg` (`const`: literal -> value)."""
+    suffix, zero, one, two = _words(real)
+    if op in _BINARY:
+        expr = _BINARY[op].format(*arg, z=zero)
+    elif op == ca.OP_NEG:
+        expr = f"-{arg[0]}"
+    elif op == ca.OP_SQ:
+        expr = f"{arg[0]} * {arg[0]}"
+    elif op == ca.OP_TWICE:
+        expr = f"{two} * {arg[0]}"
+    elif op == ca.OP_INV:
+        expr = f"{one} / {arg[0]}"
+    elif op == ca.OP_NOT:
+        expr = f"!({arg[0]} != {zero})"
+    elif op == ca.OP_SIGN:
+        expr = f"({arg[0]} > {zero}) ? {one} : (({arg[0]} < {zero}) ? -{one} : {zero})"
+    elif op == ca.OP_IF_ELSE_ZERO:
+        expr = f"({arg[0]} != {zero}) ? {arg[1]} : {zero}"
+    elif op in _FUNC1:
+        expr = f"{_FUNC1[op]}{suffix}({arg[0]})"
+    elif op in (ca.OP_FMIN, ca.OP_FMAX) and (const.get(arg[1], 0.0) != 0.0 or const.get(arg[0], 0.0) != 0.0):
+        # against a non-zero constant c, fmax(x, c) is exactly (x > c) ? x : c (a NaN x gives c, as
+        # fmax does; no signed-zero tie is possible): no library call, which would also force every
+        # live value out of the registers
+        x, c = (arg[0], arg[1]) if const.get(arg[1], 0.0) != 0.0 else (arg[1], arg[0])
+        expr = f"({x} {'>' if op == ca.OP_FMAX else '<'} {c}) ? {x} : {c}"
+    elif op in _FUNC2:
+        expr = f"{_FUNC2[op]}{suffix}({arg[0]}, {arg[1]})"
+    else:
+        raise NotImplementedError(f"CasADi operation {op} has no C emitter")
+    if op in _BOOLEAN:
+        expr = f"({expr}) ? {one} : {zero}"
+    return expr
+
+
+def _carried_names(fun: ca.Function, inputs: list[str], outputs: list[str], check: str | None,
+                   real: str) -> tuple[str, ...]:
+    """The inputs whose every element a finiteness test of output `check` covers (none without one)."""
+    if check is None:
+        return ()
+    flags = carried_inputs(fun, outputs.index(check), real)
+    return tuple(name for name, f in zip(inputs, flags) if f and all(f))
+
+
 def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, ctype: str,
          prefix: str = "v", check: str | None = None) -> Kernel:
     """Straight-line C for `fun`: input i is read as `inputs[i][k]`, output i written to `outputs[i][k]`.
 
     With `check` (an output's name), `Kernel.carried` names the inputs that `carried_inputs` proves
     covered by a finiteness test of that output."""
-    suffix = "f" if real == "float" else ""
-    zero, one, two = (real_literal(v, real) for v in (0.0, 1.0, 2.0))
     regs: dict[int, str] = {}
     seen: dict[tuple, str] = {}          # (operator, operands) -> the local that holds it
     const: dict[str, float] = {}         # literal text -> its value
@@ -140,36 +190,7 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         if key in seen:
             regs[out[0]] = seen[key]
             continue
-        if op in _BINARY:
-            expr = _BINARY[op].format(*arg, z=zero)
-        elif op == ca.OP_NEG:
-            expr = f"-{arg[0]}"
-        elif op == ca.OP_SQ:
-            expr = f"{arg[0]} * {arg[0]}"
-        elif op == ca.OP_TWICE:
-            expr = f"{two} * {arg[0]}"
-        elif op == ca.OP_INV:
-            expr = f"{one} / {arg[0]}"
-        elif op == ca.OP_NOT:
-            expr = f"!({arg[0]} != {zero})"
-        elif op == ca.OP_SIGN:
-            expr = f"({arg[0]} > {zero}) ? {one} : (({arg[0]} < {zero}) ? -{one} : {zero})"
-        elif op == ca.OP_IF_ELSE_ZERO:
-            expr = f"({arg[0]} != {zero}) ? {arg[1]} : {zero}"
-        elif op in _FUNC1:
-            expr = f"{_FUNC1[op]}{suffix}({arg[0]})"
-        elif op in (ca.OP_FMIN, ca.OP_FMAX) and (const.get(arg[1], 0.0) != 0.0 or const.get(arg[0], 0.0) != 0.0):
-            # against a non-zero constant c, fmax(x, c) is exactly (x > c) ? x : c (a NaN x gives c, as
-            # fmax does; no signed-zero tie is possible): no library call, which would also force every
-            # live value out of the registers
-            x, c = (arg[0], arg[1]) if const.get(arg[1], 0.0) != 0.0 else (arg[1], arg[0])
-            expr = f"({x} {'>' if op == ca.OP_FMAX else '<'} {c}) ? {x} : {c}"
-        elif op in _FUNC2:
-            expr = f"{_FUNC2[op]}{suffix}({arg[0]}, {arg[1]})"
-        else:
-            raise NotImplementedError(f"CasADi operation {op} has no C emitter")
-        if op in _BOOLEAN:
-            expr = f"({expr}) ? {one} : {zero}"
+        expr = _expression(op, arg, const, real)
         if op in _ARITH:
             ops += 1
         else:
@@ -181,8 +202,4 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         if key is not None:
             seen[key] = name
     body = "\n".join("    " + line for line in lines)
-    carried = ()
-    if check is not None:
-        flags = carried_inputs(fun, outputs.index(check), real)
-        carried = tuple(name for name, f in zip(inputs, flags) if f and all(f))
-    return Kernel(body=body, operations=ops, calls=calls, carried=carried)
+    return Kernel(body=body, operations=ops, calls=calls, carried=_carried_names(fun, inputs, outputs, check, real))

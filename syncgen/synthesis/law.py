@@ -1,0 +1,346 @@
+"""The design stage: the whole control step as a CasADi function, from the checked matrices (`matrices`).
+
+The step is derived in docs/derivation.md. In short, per sample k:
+
+    tauhat  = xi_d - g_d a w                      disturbance observer estimate (per axis)
+    e_z     = G (q - ref),  de_z = G (dq - dref)  control error and its rate
+    sigma   = C e_z + de_z                        generalized error
+    fhat    = xi_z - g_z sigma                    equivalent-control estimate
+    f_z     = fhat - Psi(sigma)                   desired error acceleration
+    tau     = sat(en * A_n G^-1 f_z + tauhat)     torque, saturated to the limits
+    xi_d'   = xi_d + Ts g_d (tau - xi_d + g_d a w)          fed the applied torque
+    xi_z'   = xi_z + Ts g_z (f_applied - xi_z + g_z sigma)  fed the applied f_z
+
+Observers are discretized with the injection gain g = (1 - exp(-l Ts)) / Ts in place of l: the
+estimate then obeys exactly  that[k+1] = e^(-l Ts) that[k] + (1 - e^(-l Ts)) d  for a double
+integrator under a held torque (derivation in docs/derivation.md), for every l > 0.
+Until a state has `started` (its first step after init or re-enable) its estimate is taken as zero
+and its observer state set to match: a bumpless start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..emit.ctext import ConstantRangeError
+from ..errors import SpecError
+from ..spec.model import Law, Loop, Mode, Spec, TASK_MODES
+from . import cemit, structure, taskspace
+from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
+
+__all__ = ["COND_HARD", "COND_WARN", "Design", "Regularity", "StateBlock", "design", "injection_gain",
+           "regularity", "singular_scales"]
+
+
+@dataclass(frozen=True)
+class StateBlock:
+    name: str            # dob | tracking | coupled | sync
+    offset: int
+    size: int
+    what: str            # for the generated header
+
+
+@dataclass(frozen=True)
+class Design:
+    spec: Spec
+    T: np.ndarray | None
+    S: np.ndarray | None
+    Omega: np.ndarray | None
+    G: np.ndarray               # error map of the (main) loop
+    G_inv: np.ndarray
+    regularity: tuple[Regularity, ...]
+    omega_singular_scales: tuple[float, ...]   # s > 0 with I + s diag(alpha) S T singular
+    blocks: tuple[StateBlock, ...]
+    n_states: int
+    reenable_block: str | None                 # the block whose component k restarts when axis k is re-enabled
+    step: ca.Function = field(repr=False)      # (x, started, en, q, dq, ref, dref) -> (tau, x_next)
+    kernel: cemit.Kernel | None = field(repr=False)   # the step as C statements (reads x..dref, writes tau, xn)
+    gains: dict = field(repr=False, default_factory=dict)   # discrete observer gains, for reports
+    casadi_version: str = ca.__version__
+    h: ca.Function | None = field(repr=False, default=None)  # q -> h(q) (task modes; else the identity)
+    task_check: taskspace.TaskCheck | None = None              # J's regularity over the domain
+    operating_point: tuple[float, ...] = ()                    # q where the certificate linearizes
+
+    @property
+    def is_task(self) -> bool:
+        return self.task_check is not None
+
+
+def injection_gain(l: float, ts: float) -> float:
+    """Observer injection gain whose discrete pole is exp(-l Ts)."""
+    return -math.expm1(-l * ts) / ts
+
+
+def _psi(law, sigma: ca.SX, k: int) -> ca.SX:
+    """The convergence law, component k: linear K s, sliding U sat(s/phi), finite-time K|s|^rho sign(s)."""
+    gain = law.gain[k]
+    phi = law.boundary_layer[k] if law.boundary_layer else None
+    s = sigma[k]
+    if law.type is Law.LINEAR:
+        return gain * s
+    if law.type is Law.SLIDING:
+        if phi is None:
+            return gain * ca.sign(s)
+        return gain * ca.fmin(ca.fmax(s / phi, -1.0), 1.0)
+    # finite time: K |s|^rho sign(s); inside the boundary layer the line through (phi, K phi^rho)
+    outer = gain * ca.fabs(s) ** law.rho * ca.sign(s)
+    if phi is None:
+        return outer
+    return ca.if_else(ca.fabs(s) < phi, gain * phi ** (law.rho - 1.0) * s, outer)
+
+
+class _LoopSX:
+    """One generalized-error loop: sigma, the equivalent-control estimate and the law's output."""
+
+    def __init__(self, loop: Loop, M: np.ndarray, e, de, xi, started, ts: float):
+        """The loop on e_z = M e: sigma = C M e + M de, or M (c e + de) with one product when C = c I."""
+        n = e.shape[0]
+        self.g = np.array([injection_gain(l, ts) for l in loop.observer_gain])
+        self.ts = ts
+        if all(c == loop.C[0] for c in loop.C):
+            self.sigma = structure.apply(M, loop.C[0] * e + de)
+        else:
+            self.sigma = ca.diag(ca.DM(loop.C)) @ structure.apply(M, e) + structure.apply(M, de)
+        g_sigma = ca.DM(self.g) * self.sigma
+        self.fhat = ca.vertcat(*[ca.if_else(started[k], xi[k] - g_sigma[k], 0) for k in range(n)])
+        self.xi = self.fhat + g_sigma
+        self.f = self.fhat - ca.vertcat(*[_psi(loop.law, self.sigma, k) for k in range(n)])
+
+    def next_state(self, f_applied):
+        """Observer update, fed the f actually applied."""
+        g = ca.DM(self.g)
+        return self.xi + self.ts * g * (f_applied - self.xi + g * self.sigma)
+
+
+# the task modes are the configuration modes on e_h = h(q) - h_ref, with G(q) = G J(q)
+_CONFIGURATION_MODE = {Mode.TASK: Mode.TRACKING, Mode.TASK_SYNC: Mode.SYNC,
+                       Mode.TASK_COUPLED_ERROR: Mode.COUPLED_ERROR}
+_INPUT_NAMES = ("x", "started", "en", "q", "dq", "ref", "dref")
+
+
+def _state_blocks(spec: Spec, mode: Mode) -> tuple[list[StateBlock], str]:
+    """The layout of the observer states (dob, the main loop, sync) and the main loop's block name."""
+    blocks: list[StateBlock] = []
+
+    def block(name: str, what: str) -> None:
+        """Append a block of n states after the ones laid out so far."""
+        blocks.append(StateBlock(name, sum(x.size for x in blocks), spec.n, what))
+
+    if spec.dob_gain:
+        block("dob", "disturbance observer states xi_d (estimate tauhat = xi_d - g_d a w)")
+    main_name = {Mode.TRACKING: "tracking", Mode.COUPLED_CONTROL: "tracking"}.get(mode, "coupled")
+    block(main_name, "equivalent-control observer states of the loop on e_z = G e (fhat = xi - g sigma)")
+    if mode is Mode.COUPLED_CONTROL:
+        block("sync", "equivalent-control observer states of the sync loop on e_s = T e")
+    return blocks, main_name
+
+
+class _Inputs:
+    """The step's symbolic inputs x, started, en, q, dq, ref, dref; x and started cut by state block."""
+
+    def __init__(self, n: int, blocks: list[StateBlock]):
+        """The symbols, for n axes and this state layout."""
+        self.blocks = {b.name: b for b in blocks}
+        nx = sum(b.size for b in blocks)
+        self.x = ca.SX.sym("x", nx)
+        self.started = ca.SX.sym("started", nx)
+        self.en = ca.SX.sym("en", n)
+        self.q, self.dq, self.ref, self.dref = (ca.SX.sym(s, n) for s in ("q", "dq", "ref", "dref"))
+
+    def state(self, name: str) -> tuple[ca.SX, ca.SX]:
+        """The block's observer states and their `started` flags."""
+        b = self.blocks[name]
+        return self.x[b.offset:b.offset + b.size], self.started[b.offset:b.offset + b.size]
+
+    @property
+    def args(self) -> list[ca.SX]:
+        """The inputs in the step's argument order (`_INPUT_NAMES`)."""
+        return [self.x, self.started, self.en, self.q, self.dq, self.ref, self.dref]
+
+
+@dataclass(frozen=True)
+class _Error:
+    """The controlled error e = h(q) - ref and its rate; for the task modes G J(q), G dJ/dt dq and the
+    domain gate, with J's regularity over the domain."""
+    h: ca.SX
+    e: ca.SX
+    de: ca.SX
+    GJ: ca.SX | None = None
+    GJdq: ca.SX | None = None
+    gate: ca.SX | None = None
+    task_check: taskspace.TaskCheck | None = None
+    operating_point: tuple[float, ...] = ()
+
+
+def _configuration_error(inp: _Inputs, n: int) -> _Error:
+    """e = q - ref, de = dq - dref: the configuration modes (h the identity)."""
+    e = inp.q - inp.ref                   # formed first: in float it is exact near the reference
+    de = inp.dq - inp.dref
+    return _Error(h=inp.q, e=e, de=de, operating_point=tuple([0.0] * n))
+
+
+def _check_start_in_domain(spec: Spec) -> None:
+    """Refuse an initial position outside task.domain (the simulated plant starts there)."""
+    for ax, (lo, hi), q0 in zip(spec.axes, spec.task.domain, spec.simulation.initial_position):
+        if not lo <= q0 <= hi:
+            raise SpecError(f"must lie inside task.domain: {ax.name} = {q0:g} is outside [{lo:g}, {hi:g}] "
+                            "(the simulated plant starts there)", path="simulation.initial_position",
+                            line=spec.line_of("simulation.initial_position"), source=spec.source)
+
+
+def _domain_gate(spec: Spec, q: ca.SX, J: ca.SX, task_check: taskspace.TaskCheck) -> ca.SX:
+    """[axes outside the domain, J's regularity ratio (1 for a constant J)], for the wrapper to test."""
+    return ca.vertcat(sum(ca.if_else(ca.logic_or(q[k] < lo, q[k] > hi), 1, 0)
+                          for k, lo, hi in taskspace.finite_domain(spec)) if taskspace.finite_domain(spec)
+                      else ca.DM(0), taskspace.regularity_ratio(J) if not task_check.linear else ca.DM(1))
+
+
+def _task_error(spec: Spec, inp: _Inputs, G: np.ndarray, check_domain: bool) -> _Error:
+    """e = h(q) - ref, de = J dq - dref, with G(q) = G J(q), G dJ/dt dq and J checked over the domain."""
+    q, dq = inp.q, inp.dq
+    h = taskspace.build(spec, q)
+    J = ca.jacobian(h, q)
+    task_check = taskspace.check_domain(spec, q, J, COND_HARD[spec.real], grid=check_domain)
+    _check_start_in_domain(spec)
+    op_point = tuple(float(v) for v in taskspace.operating_point(spec))
+    Jdq = ca.jacobian(J @ dq, q) @ dq                     # dJ/dt dq, by AD
+    e, de = h - inp.ref, J @ dq - inp.dref
+    GJ = ca.DM(G) @ J                                      # G(q) = G J(q)
+    GJdq = ca.DM(G) @ Jdq
+    gate = _domain_gate(spec, q, J, task_check)
+    return _Error(h, e, de, GJ, GJdq, gate, task_check, op_point)
+
+
+def _disturbance_estimate(spec: Spec, inp: _Inputs, A: ca.DM) -> tuple[ca.SX, ca.SX | None, list[float] | None]:
+    """The disturbance observer's estimate tauhat, its state xi_d and discrete gains (zero, None, None
+    without an observer)."""
+    n, ts = spec.n, spec.sample_time
+    if not spec.dob_gain:
+        return ca.DM.zeros(n), None, None
+    gd = ca.DM([injection_gain(l, ts) for l in spec.dob_gain])
+    gains = [float(v) for v in np.array(gd).ravel()]
+    gaw = gd * A * inp.dq
+    x, started = inp.state("dob")
+    tauhat = ca.vertcat(*[ca.if_else(started[k], x[k] - gaw[k], 0) for k in range(n)])
+    return tauhat, tauhat + gaw, gains
+
+
+def _disturbance_update(spec: Spec, inp: _Inputs, A: ca.DM, xid, gains: list[float], tau) -> ca.SX:
+    """xi_d' = xi_d + Ts g_d (tau - xi_d + g_d a w): the observer fed the applied torque."""
+    gd = ca.DM(gains)
+    return xid + spec.sample_time * gd * (tau - xid + gd * A * inp.dq)
+
+
+def _saturate(tau, limits: list) -> tuple[ca.SX, ca.SX]:
+    """tau clipped to the torque limits, and the sum of the unclipped tau: what saturation (and sign())
+    could hide a NaN or infinity in, checked by the wrapper."""
+    unsaturated = ca.sum1(tau)
+    return ca.vertcat(*[tau[k] if limits[k] is None else ca.fmin(ca.fmax(tau[k], -limits[k]), limits[k])
+                        for k in range(len(limits))]), unsaturated
+
+
+def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inputs, err: _Error, A: ca.DM,
+                            tauhat, limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX, _LoopSX]:
+    """tau = sat(A en f_q + A lambda T^-1 f_s + tauhat) and both observers' updates:
+    (tau, x_next parts, unsaturated sum, the sync loop)."""
+    lam = spec.coupling.lam
+    Tinv = np.linalg.inv(T)
+    sync = _LoopSX(spec.sync, T, err.e, err.de, *inp.state("sync"), spec.sample_time)
+    sync_acc = structure.apply(lam * Tinv, sync.f)                 # lambda T^-1 f_s, an acceleration
+    tau, unsaturated = _saturate(A * (inp.en * main.f) + A * sync_acc + tauhat, limits)
+    f_main_applied = (tau - tauhat) / A - sync_acc          # saturation is charged to the tracking loop
+    if spec.coupling.formulation == "paper":
+        # (35) as printed: each observer fed its own loop's output. The split of the equivalent
+        # control between the two integrating loops is then unobservable: n neutral modes.
+        xn = [main.next_state(f_main_applied), sync.next_state(sync.f)]
+    else:
+        # neutral_free: the tracking observer is fed the whole applied acceleration, so its estimate
+        # is the true equivalent control of e (unique); the sync observer, fed f_s, keeps the
+        # integral action. One equilibrium, f_eq compensated once, redundancy kept.
+        xn = [main.next_state((tau - tauhat) / A), sync.next_state(sync.f)]
+    return tau, xn, unsaturated, sync
+
+
+def _task_torque(main: _LoopSX, inp: _Inputs, err: _Error, A: ca.DM, tauhat,
+                 limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
+    """tau = sat(en A (G J)^-1 (f_z - G dJ/dt dq) + tauhat) and the observer update fed the applied f_z:
+    (tau, x_next parts, unsaturated sum)."""
+    # e_z'' = G J A^-1 tau_con + G dJ/dt dq - ...: f_z = G J A^-1 tau_con + G dJ/dt dq
+    tau, unsaturated = _saturate(inp.en * (A * ca.solve(err.GJ, main.f - err.GJdq)) + tauhat, limits)
+    f_applied = err.GJ @ ((tau - tauhat) / A) + err.GJdq
+    return tau, [main.next_state(f_applied)], unsaturated
+
+
+def _configuration_torque(a: np.ndarray, mats: Matrices, main: _LoopSX, inp: _Inputs, tauhat,
+                          limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
+    """tau = sat(en A_n G^-1 f_z + tauhat) and the observer update fed the applied f_z:
+    (tau, x_next parts, unsaturated sum)."""
+    M = np.diag(a) @ mats.G_inv                                  # tau_con = A_n G^-1 f_z
+    tau, unsaturated = _saturate(inp.en * structure.apply(M, main.f) + tauhat, limits)
+    f_applied = structure.apply(mats.G @ np.diag(1.0 / a), tau - tauhat)
+    return tau, [main.next_state(f_applied)], unsaturated
+
+
+def _functions(inp: _Inputs, tau, xn: list, check, gate) -> tuple[ca.Function, ca.Function, list[str]]:
+    """`step` (x, started, en, q, dq, ref, dref) -> (tau, x_next), and `law`, the same with the wrapper's
+    finiteness check `chk` (and the task modes' `gate`), with law's output names."""
+    args, names = inp.args, list(_INPUT_NAMES)
+    step = ca.Function("step", args, [tau, ca.vertcat(*xn)], names, ["tau", "x_next"])
+    outs, out_names = [tau, ca.vertcat(*xn), check], ["tau", "xn", "chk"]
+    if gate is not None:
+        outs.append(gate)
+        out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
+    return step, ca.Function("law", args, outs, names, out_names), out_names
+
+
+def _kernel(spec: Spec, law: ca.Function, out_names: list[str]) -> cemit.Kernel:
+    """The step as C statements; a constant the real type cannot hold is the spec's to fix (exit 2)."""
+    try:
+        return cemit.emit(law, list(_INPUT_NAMES), out_names, spec.real, ctype=f"{spec.name}_real", check="chk")
+    except ConstantRangeError as exc:
+        raise SpecError(f"a constant the control law computes from the spec's gains and matrices: {exc}; "
+                        "bring the gains, sample time and matrix entries closer to 1 (or use real: double)",
+                        path="real", line=spec.line_of("real"), source=spec.source) from None
+
+
+def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design:
+    """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
+    task = spec.coupling.mode in TASK_MODES
+    mode = _CONFIGURATION_MODE.get(spec.coupling.mode, spec.coupling.mode)
+    a = np.array([ax.inertia for ax in spec.axes])
+    mats = coupling_matrices(spec, mode)
+    blocks, main_name = _state_blocks(spec, mode)
+    inp = _Inputs(spec.n, blocks)
+    err = _task_error(spec, inp, mats.G, check_domain) if task else _configuration_error(inp, spec.n)
+    A = ca.DM(a)
+    gains: dict = {}
+    tauhat, xid, dob_gains = _disturbance_estimate(spec, inp, A)
+    if dob_gains is not None:
+        gains["dob"] = dob_gains
+    limits = [ax.torque_limit for ax in spec.axes]
+    main = _LoopSX(spec.control, mats.G, err.e, err.de, *inp.state(main_name), spec.sample_time)
+    gains[main_name] = list(main.g)
+    loops = [main]
+    if mode is Mode.COUPLED_CONTROL:
+        tau, xn, unsaturated, sync = _coupled_control_torque(spec, mats.T, main, inp, err, A, tauhat, limits)
+        gains["sync"] = list(sync.g)
+        loops.append(sync)
+    elif task:
+        tau, xn, unsaturated = _task_torque(main, inp, err, A, tauhat, limits)
+    else:
+        tau, xn, unsaturated = _configuration_torque(a, mats, main, inp, tauhat, limits)
+    if spec.dob_gain:
+        xn.insert(0, _disturbance_update(spec, inp, A, xid, gains["dob"], tau))
+    check = unsaturated + sum(ca.sum1(loop.sigma) for loop in loops)
+    step, law, out_names = _functions(inp, tau, xn, check, err.gate)
+    kernel = _kernel(spec, law, out_names) if emit_c else None
+    return Design(spec=spec, T=mats.T, S=mats.S, Omega=mats.Omega, G=mats.G, G_inv=mats.G_inv,
+                  regularity=mats.regularity, omega_singular_scales=mats.scales, blocks=tuple(blocks),
+                  n_states=sum(b.size for b in blocks),
+                  reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,
+                  kernel=kernel, gains=gains, h=ca.Function("h", [inp.q], [err.h]), task_check=err.task_check,
+                  operating_point=err.operating_point)
