@@ -7,19 +7,30 @@ from pathlib import Path
 from . import emit
 from .check.simulate import SimResult, simulate as _simulate
 from .check.verify import Report, verify as _verify
-from .design import design
+from .synthesis import design
+from .emit.fmu import fmu_name, package_fmu
 from .spec.model import Spec
 
 
-def build(spec: Spec, out_dir: str | Path = "generated", on_wait=None) -> Path:
+def _files(spec: Spec, fmu: bool, cc: str | None) -> dict[str, bytes]:
+    d = design(spec)
+    files = emit.render(d)
+    if fmu:
+        files = emit.with_files(files, {fmu_name(spec.name): package_fmu(d, files, cc=cc)})
+    return files
+
+
+def build(spec: Spec, out_dir: str | Path = "generated", on_wait=None, fmu: bool = False,
+          cc: str | None = None) -> Path:
     """Design `spec` and write its C (atomically) to out_dir/<name>/. Returns that folder.
-    `on_wait()` is called if another build into out_dir has to finish first."""
-    return emit.write(emit.render(design(spec)), Path(out_dir), spec.name, on_wait=on_wait)
+    `on_wait()` is called if another build into out_dir has to finish first. With `fmu`, the same
+    write also holds <name>.fmu, the controller as an FMI 2.0 co-simulation FMU (compiled with `cc`)."""
+    return emit.write(_files(spec, fmu, cc), Path(out_dir), spec.name, on_wait=on_wait)
 
 
-def check_build(spec: Spec, out_dir: str | Path = "generated") -> list[str]:
-    """The files of out_dir/<name>/ that a build would change (empty: up to date)."""
-    return emit.stale_files(emit.render(design(spec)), Path(out_dir) / spec.name)
+def check_build(spec: Spec, out_dir: str | Path = "generated", fmu: bool = False) -> list[str]:
+    """The files of out_dir/<name>/ that a build (with `fmu`: build --fmu) would change (empty: up to date)."""
+    return emit.stale_files(_files(spec, fmu, None), Path(out_dir) / spec.name)
 
 
 def simulate(spec: Spec, cc: str | None = None) -> SimResult:

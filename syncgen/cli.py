@@ -45,15 +45,19 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("spec", type=click.Path(path_type=Path))
 @click.option("-o", "--out", "out_dir", default="generated", show_default=True,
-              type=click.Path(file_okay=False, path_type=Path), help="Folder to write <name>/ into.")
+              type=click.Path(path_type=Path), help="Folder to write <name>/ into.")
 @click.option("--check", is_flag=True, help="Write nothing; exit 1 listing the files a build would change.")
-def build(spec: Path, out_dir: Path, check: bool) -> None:
+@click.option("--fmu", is_flag=True, help="Also write <name>.fmu, the controller as an FMI 2.0 co-simulation FMU "
+                                          "(needs a C compiler and the fmpy package's FMI headers).")
+def build(spec: Path, out_dir: Path, check: bool, fmu: bool) -> None:
     """Generate the C controller, simulation, CMakeLists.txt and manifest for SPEC."""
     s = _run(False, lambda: load(spec))
     if check:
-        stale = _run(False, lambda: api.check_build(s, out_dir))
+        if out_dir.exists() and not out_dir.is_dir():      # a build would fail there: not "stale"
+            _fail(EnvironmentProblem(f"cannot check the build in {out_dir}: it exists and is not a folder"), False)
+        stale = _run(False, lambda: api.check_build(s, out_dir, fmu=fmu))
         for name in stale:
             click.echo(f"stale: {out_dir / s.name / name}")
         if stale:
@@ -62,18 +66,21 @@ def build(spec: Path, out_dir: Path, check: bool) -> None:
         return
     def waiting() -> None:
         click.echo(f"syncgen: waiting for another build into {out_dir} to finish", err=True)
-    target = _run(False, lambda: api.build(s, out_dir, on_wait=waiting))
+    target = _run(False, lambda: api.build(s, out_dir, on_wait=waiting, fmu=fmu))
     manifest = json.loads((target / "manifest.json").read_text())
     click.echo(f"wrote {target}/ ({', '.join(sorted(manifest['files']) + ['manifest.json'])})")
     click.echo(f"step: {manifest['step_operations']} arithmetic operations, "
                f"{manifest['step_other_operations']} other operations")
+    if fmu:
+        click.echo(f"wrote {target / (s.name + '.fmu')}: FMI 2.0 co-simulation; communication steps must be "
+                   f"integer multiples of {s.sample_time:g} s")
     footprint = target_summary(target)      # None (silent) without the cross compiler
     if footprint:
         click.echo(footprint)
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="The report as JSON.")
 @click.option("--sweep", default=0, type=click.IntRange(min=0), metavar="N",
               help="Also run N Monte Carlo simulations over the spec's simulation.uncertainty ranges.")
@@ -92,34 +99,28 @@ def verify(spec: Path, as_json: bool, sweep: int, seed: int | None) -> None:
 
 
 @main.command()
-@click.argument("spec", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("spec", type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True, help="The metrics as JSON.")
-@click.option("--plot", "plot_dir", type=click.Path(file_okay=False, path_type=Path),
+@click.option("--plot", "plot_dir", type=click.Path(path_type=Path),
               help="Write PNG plots (errors, torques, sync error) into this folder.")
-@click.option("--csv", "csv_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the simulated trace as CSV.")
+@click.option("--csv", "csv_path", type=click.Path(path_type=Path), help="Write the simulated trace as CSV.")
 def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | None) -> None:
     """Run SPEC's compiled validation simulation and print its metrics."""
+    from .check import simulate as sim
+
     s = _run(as_json, lambda: load(spec))
+    _run(as_json, lambda: sim.check_outputs(csv_path, plot_dir))     # before the run, not after it
     result = _run(as_json, lambda: api.simulate(s))
     written = []
-    if csv_path:
-        csv_path.write_text(result.csv)
-        written.append(str(csv_path))
-    if plot_dir:
+    if plot_dir:                 # first: it makes the folder, which may be the trace's
         from .check.plots import plot_all
-        written += [str(p) for p in plot_all(s, result, plot_dir)]
-    data = result.metrics.as_dict()
+        written += _run(as_json, lambda: plot_all(s, result, plot_dir))
+    if csv_path:
+        written.append(_run(as_json, lambda: sim.write_csv(result, csv_path)))
     if as_json:
-        click.echo(json.dumps(data, indent=2))
+        click.echo(json.dumps(result.metrics.as_dict(), indent=2))
         return
-    click.echo(f"{s.name}: {s.coupling.mode.value}, {s.n} axes, {s.simulation.duration:g} s simulated")
-    click.echo(f"{'axis':<10}{'settling [s]':>14}{'steady err':>14}{'peak err':>14}{'recovery [s]':>14}{'max|tau|':>12}")
-    fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
-    for a, tau in zip(data["axes"], data["max_abs_tau"]):
-        click.echo(f"{a['name']:<10}{fmt(a['settling_time'], '.4f'):>14}{fmt(a['steady_state_error'], '.3e'):>14}"
-                   f"{fmt(a['peak_error'], '.3e'):>14}{fmt(a['recovery_time'], '.4f'):>14}{tau:>12.4g}")
-    click.echo(f"sync error (last second): {data['sync_error']:.3e}")
+    click.echo(sim.report_text(s, result))
     for path in written:
         click.echo(f"wrote {path}")
 

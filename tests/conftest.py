@@ -16,22 +16,28 @@ def compiler(request):
     return request.param
 
 
-# Figures a test measured (fuzz counts, sanitizer and valgrind summaries, ...): printed at the end of
-# every run, `pytest -q` included, so CI's log shows them.
+# Figures a test measured (fuzz counts, sanitizer and valgrind summaries, ...): printed in the run's
+# closing summary with `pytest --figures` (CI's log shows them); a quiet run prints nothing of them,
+# and a failing test shows its own in its captured output.
 FIGURES: list[str] = []
+
+
+def pytest_addoption(parser):
+    parser.addoption("--figures", action="store_true", default=False,
+                     help="print the figures tests measured (fuzz counts, valgrind summaries, ...) at the end")
 
 
 @pytest.fixture
 def figure():
-    """figure(text): print `text` now (with -s) and in the run's closing summary."""
+    """figure(text): record `text` for the closing summary (`pytest --figures`); shown with -s too."""
     def record(text: str) -> None:
         print(text)
         FIGURES.append(text.strip())
     return record
 
 
-def pytest_terminal_summary(terminalreporter):
-    if FIGURES:
+def pytest_terminal_summary(terminalreporter, config):
+    if FIGURES and config.getoption("--figures"):
         terminalreporter.section("measured figures")
         for line in FIGURES:
             terminalreporter.write_line(line)

@@ -312,10 +312,11 @@ def test_rebuild_replaces_every_file(specs, tmp_path):
     assert syncgen_build(specs["new"], out, env).returncode == 0
     assert contents(out / NAME) == specs["expected"]["new"]
     assert strays(out) == []
-    # an extra file a user dropped into the folder goes with the old folder (the folder is replaced)
+    # an extra file a user dropped into the folder: the build refuses (exit 3) and touches nothing
     (out / NAME / "notes.txt").write_text("mine")
-    assert syncgen_build(specs["old"], out, env).returncode == 0
-    assert contents(out / NAME) == specs["expected"]["old"]
+    r = syncgen_build(specs["old"], out, env)
+    assert r.returncode == 3 and "notes.txt" in r.stderr, r.stdout + r.stderr
+    assert contents(out / NAME) == {**specs["expected"]["new"], "notes.txt": b"mine"}
 
 
 def test_fallback_without_renameat2_replaces_the_folder(specs, tmp_path, monkeypatch):
@@ -444,7 +445,7 @@ def test_build_over_a_symlinked_target_folder(specs, tmp_path):
     (out / NAME).symlink_to(real / NAME, target_is_directory=True)
     r = syncgen_build(specs["new"], out, env)
     assert "Traceback" not in r.stderr, r.stderr[-2000:]
-    assert r.returncode == 2 and "symbolic link" in r.stderr, r.stdout + r.stderr   # refused with a message
+    assert r.returncode == 3 and "symbolic link" in r.stderr, r.stdout + r.stderr   # refused with a message
     assert strays(out) == []
     assert (out / NAME).is_symlink()
     assert {p.name: p.read_bytes() for p in (real / NAME).iterdir()} == before    # the link's target untouched

@@ -204,6 +204,7 @@ def test_missing_file_is_refused(tmp_path):
 
 @pytest.mark.skipif(not Path("/dev/zero").exists(), reason="no /dev/zero")
 def test_endless_file_is_refused_quickly(tmp_path):
+    # a device is refused before it is read (see test_spec_hostile.py for FIFOs and folders)
     result = run_cli("build", "/dev/zero", out=tmp_path / "out", timeout=30)
-    assert_refused(result, "/dev/zero", ["a spec may be at most 1048576"], None)
+    assert_refused(result, "/dev/zero", ["it is a character device, not a regular file"], None)
     assert result.seconds < 10

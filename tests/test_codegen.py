@@ -58,12 +58,16 @@ def test_build_check_lists_stale_files_and_writes_nothing(tmp_path):
     assert (tmp_path / "gantry2" / "gantry2.c").read_text() == "/* edited */\n"
 
 
-def test_rebuild_replaces_the_folder_whole(tmp_path):
+def test_rebuild_replaces_only_what_syncgen_wrote(tmp_path):
     spec = syncgen.load_spec(ROOT / "specs" / "gantry2.yaml")
     target = syncgen.build(spec, tmp_path)
-    (target / "stray.txt").write_text("x")
+    (target / "gantry2.c").write_text("edited by hand")           # a file syncgen wrote: replaced
     syncgen.build(spec, tmp_path)
-    assert not (target / "stray.txt").exists()
+    assert (target / "gantry2.c").read_text() != "edited by hand"
+    (target / "stray.txt").write_text("x")                        # a file of the user's: the build refuses
+    with pytest.raises(syncgen.EnvironmentProblem, match="stray.txt"):
+        syncgen.build(spec, tmp_path)
+    assert (target / "stray.txt").read_text() == "x"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["gantry2"]      # no temporary left behind
 
 
@@ -89,3 +93,28 @@ def test_templates_ship_in_the_wheel(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     for template, _ in codegen.OUTPUTS:
         assert f"syncgen/templates/{template}" in names
+
+
+def test_a_computed_constant_beyond_float_is_a_spec_error():
+    """Every spec value within 1e-12..1e12, yet the law's constants (K phi^(rho-1) Omega C ...) pass
+    float's range: refused at design time naming `real`, never `inf.0f` in the C."""
+    text = """syncgen: 1
+name: fext
+sample_time: 1.0e-12
+real: float
+axes:
+  - {name: a, inertia: 1.0e12}
+  - {name: b, inertia: 1.0e12}
+disturbance_observer: {gain: 1.0e12}
+coupling: {mode: coupled_error, matrix: [[1.0e12, 1.0e-12], [1.0e-12, -1.0e12]], alpha: 1.0e12}
+simulation: {duration: 1.0e-6, record_interval: 1.0e-6}
+control: {C: 1.0e12, law: {type: finite_time, K: 1.0e12, rho: 0.5, boundary_layer: 1.0e-12}, observer_gain: 1.0e12}
+"""
+    spec = syncgen.loads_spec(text)
+    with pytest.raises(syncgen.SpecError, match="beyond the range of float") as err:
+        syncgen.design(spec)
+    assert err.value.path == "real"
+    assert syncgen.design(syncgen.loads_spec(text.replace("real: float", "real: double"))).kernel is not None
+    with pytest.raises(ValueError):
+        real_literal(1e39, "float")
+    assert real_literal(1e39, "double") == "1e+39"

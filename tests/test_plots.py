@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from click.testing import CliRunner
 
 from syncgen.cli import main
@@ -32,3 +33,81 @@ def test_plots_are_deterministic(tmp_path):
         assert CliRunner().invoke(main, ["simulate", str(SPEC), "--plot", str(out)]).exit_code == 0
         runs.append({p.name: p.read_bytes() for p in out.glob("*.png")})
     assert len(runs[0]) == len(KINDS) and runs[0] == runs[1]
+
+
+# -- what the figures show: legends, limits, labels (checked on the figures themselves) -------------
+
+import pytest  # noqa: E402
+
+import syncgen  # noqa: E402
+from syncgen.check import plots  # noqa: E402
+
+
+@pytest.fixture(scope="module", params=["paper4_coupled_control", "dual_arm_sync", "gantry2_task"])
+def drawn(request):
+    spec = syncgen.load_spec(SPEC.parent / f"{request.param}.yaml")
+    result = syncgen.simulate(spec)
+    figs = plots.figures(spec, result)
+    for fig in figs.values():
+        fig.canvas.draw()
+    return spec, result, figs
+
+
+def _labelled(ax):
+    return [a for a in ax.lines + ax.collections + ax.patches if a.get_label() and not a.get_label().startswith("_")]
+
+
+def test_every_labelled_artist_is_in_a_legend(drawn):
+    _, _, figs = drawn
+    for kind, fig in figs.items():
+        for ax in fig.axes:
+            labelled = _labelled(ax)
+            legend = ax.get_legend()
+            shown = {t.get_text() for t in legend.get_texts()} if legend else set()
+            missing = [a.get_label() for a in labelled if a.get_label() not in shown]
+            assert not missing, (kind, missing)
+
+
+def test_the_error_band_has_a_legend_entry():
+    spec = syncgen.load_spec(SPEC.parent / "paper4_coupled_control.yaml")
+    result = syncgen.simulate(spec)
+    zoom = plots.figures(spec, result)["errors"].axes[1]
+    assert any(t.get_text().startswith("acceptance band ±0.0001 rad") for t in zoom.get_legend().get_texts())
+
+
+def test_the_zoom_contains_every_value_the_table_reports(drawn):
+    spec, result, figs = drawn
+    lo, hi = figs["errors"].axes[1].get_ylim()
+    reported = [a.steady_state_error for a in result.metrics.axes] + \
+        [a.peak_error for a in result.metrics.axes if a.peak_error is not None]
+    if spec.acceptance.steady_state_error_max is not None:
+        reported.append(spec.acceptance.steady_state_error_max)
+    assert all(lo < -v and v < hi for v in reported), (lo, hi, reported)
+
+
+def test_a_peak_outside_the_data_is_still_inside_the_zoom():
+    lo, hi = plots.zoom_limits(np.array([[2e-5, -1e-5]]), [7.5e-5, None])
+    assert lo < -7.5e-5 and hi > 7.5e-5
+
+
+def _overlaps(a, b):
+    return a.x0 < b.x1 and b.x0 < a.x1 and a.y0 < b.y1 and b.y0 < a.y1
+
+
+def test_event_labels_sit_in_a_band_clear_of_traces_legends_and_each_other(drawn):
+    _, _, figs = drawn
+    for kind, fig in figs.items():
+        renderer = fig.canvas.get_renderer()
+        labels = [t for ax in fig.axes for t in ax.texts if t.get_gid() == "event-label"]
+        boxes = [t.get_window_extent(renderer) for t in labels]
+        for box in boxes:
+            for ax in fig.axes:
+                assert not _overlaps(box, ax.get_window_extent(renderer)), kind
+                if ax.get_legend():
+                    assert not _overlaps(box, ax.get_legend().get_window_extent(renderer)), kind
+            assert not _overlaps(box, fig._suptitle.get_window_extent(renderer)), kind
+        for i, a in enumerate(boxes):
+            assert not any(_overlaps(a, b) for b in boxes[i + 1:]), kind
+        for ax in fig.axes:       # legends outside the plot area
+            if ax.get_legend():
+                assert not _overlaps(ax.get_legend().get_window_extent(renderer), ax.get_window_extent(renderer))

@@ -5,7 +5,7 @@ rounding-error bound of the C step (`roundoff`), the compiled validation simulat
 and its metrics (`metrics`), Monte Carlo sweeps (`sweep`) and plots (`plots`, matplotlib, imported
 only when plots are asked for).
 The library API (`syncgen.api`) calls `verify.verify` and `simulate.simulate`.
-May import: every stage below it (`syncgen.design`, `syncgen.emit`, `syncgen.spec`,
+May import: every stage below it (`syncgen.synthesis`, `syncgen.emit`, `syncgen.spec`,
 `syncgen.toolchain`), `syncgen.errors`.
 """
 

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..design.law import Design, design
+from ..synthesis.law import Design, design
 from ..spec.model import Spec
 
 NEUTRAL_TOL = 1e-9          # |z| within this of 1 is a neutral (undamped) mode

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import subprocess
 import tempfile
 from dataclasses import dataclass
@@ -11,8 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design.law import Design
+from ..synthesis.law import Design
+from ..spec.model import Spec
 from ..emit import codegen
+from ..errors import EnvironmentProblem
 from ..toolchain.cc import PORTABLE, STRICT, compile_c
 from . import metrics
 
@@ -93,9 +96,24 @@ def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, fl
     sim = d.spec.simulation
     first_event = loss[1] if loss is not None else (sim.events[0].at if sim.events else None)
     band = d.spec.acceptance.steady_state_error_max
+    names, units = coordinates(d.spec)
+    task = d.is_task
     m = metrics.compute(trace.t, trace.e, [ax.name for ax in d.spec.axes], sim.reference.type == "constant",
-                        first_event, summary["max_abs_tau"], band=band)
+                        first_event, summary["max_abs_tau"], band=band, units=units,
+                        sync=metrics.task_sync(d.T, names, units) if task else None,
+                        coordinates=names if task else None, effort_units=[ax.effort_unit for ax in d.spec.axes])
     return SimResult(trace, summary, m, text)
+
+
+def coordinates(spec: Spec) -> tuple[list[str], list[str]]:
+    """(names, units) of the errors: the axes in the configuration-space modes, the task coordinates
+    (h1, h2 ... without a unit where the spec names none) in the task modes."""
+    if spec.task is None:
+        return [ax.name for ax in spec.axes], [ax.position_unit for ax in spec.axes]
+    coords = spec.task.coordinates
+    if coords:
+        return [c.name for c in coords], [c.unit for c in coords]
+    return [f"h{k + 1}" for k in range(spec.n)], [""] * spec.n
 
 
 def simulate(d: Design, cc: str | None = None) -> SimResult:
@@ -103,3 +121,107 @@ def simulate(d: Design, cc: str | None = None) -> SimResult:
     with tempfile.TemporaryDirectory(prefix="syncgen-sim-") as tmp:
         exe = compile_sim(d, Path(tmp), cc=cc)
         return run_sim(d, exe)
+
+
+def _cannot(what: str, path: Path, why: str) -> EnvironmentProblem:
+    return EnvironmentProblem(f"cannot write {what} {path}: {why}")
+
+
+def _existing_ancestor(path: Path) -> Path:
+    p = path.absolute().parent
+    while not os.path.lexists(p) and p != p.parent:
+        p = p.parent
+    return p
+
+
+def check_outputs(csv_path: Path | None = None, plot_dir: Path | None = None) -> None:
+    """Before a run: raise EnvironmentProblem (exit 3) if the trace file or the plot folder cannot be
+    written (a missing or read-only folder, a file where a folder must be, a folder where the file)."""
+    if csv_path is not None and plot_dir is not None and Path(csv_path).absolute().parent == Path(plot_dir).absolute():
+        if Path(csv_path).is_dir():
+            raise _cannot("the trace (--csv) to", Path(csv_path), "it is a folder")
+        csv_path = None              # into the plot folder, which is checked (and made) below
+    if csv_path is not None:
+        csv_path, parent = Path(csv_path), Path(csv_path).absolute().parent
+        if csv_path.is_dir():
+            raise _cannot("the trace (--csv) to", csv_path, "it is a folder")
+        if not parent.is_dir():
+            above = _existing_ancestor(csv_path)
+            raise _cannot("the trace (--csv) to", csv_path, f"{above} is not a folder" if os.path.lexists(above)
+                          and not above.is_dir() else f"no such folder {parent}")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise _cannot("the trace (--csv) to", csv_path, f"the folder {parent} is not writable")
+    if plot_dir is not None:
+        plot_dir = Path(plot_dir)
+        if os.path.lexists(plot_dir) and not plot_dir.is_dir():
+            raise _cannot("the plots (--plot) into", plot_dir, "it exists and is not a folder")
+        where = plot_dir if plot_dir.is_dir() else _existing_ancestor(plot_dir / "x")
+        if not where.is_dir():
+            raise _cannot("the plots (--plot) into", plot_dir, f"{where} is not a folder")
+        if not os.access(where, os.W_OK | os.X_OK):
+            raise _cannot("the plots (--plot) into", plot_dir, f"the folder {where} is not writable")
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def write_file(path: Path, data: bytes, what: str = "") -> Path:
+    """Write `data` to `path` whole or not at all (a temporary sibling renamed over it); an OSError
+    becomes EnvironmentProblem (exit 3) and leaves nothing behind."""
+    path = Path(path)
+    tmp = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.absolute().parent)
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None and os.path.lexists(tmp):
+            os.unlink(tmp)
+        raise _cannot(what or "the file", path, exc.strerror or str(exc)) from None
+    return path
+
+
+def write_csv(result: SimResult, path: Path) -> Path:
+    """`syncgen simulate --csv`: the trace, written whole or not at all."""
+    check_outputs(csv_path=path)
+    return write_file(Path(path), result.csv.encode(), "the trace (--csv) to")
+
+
+def _fmt(value, spec: str, unit: str = "") -> str:
+    return "-" if value is None else format(value, spec) + (f" {unit}" if unit else "")
+
+
+def report_text(spec: Spec, result: SimResult) -> str:
+    """`syncgen simulate`'s table: the errors per axis (or task coordinate) and the efforts per axis,
+    each in its unit, and the sync error as the mode defines it."""
+    m = result.metrics
+    lines = [f"{spec.name}: {spec.coupling.mode.value}, {spec.n} axes, {spec.simulation.duration:g} s simulated"]
+    what = "coordinate" if m.task else "axis"
+    lines.append(f"{what:<12}{'settling [s]':>14}{'steady err':>16}{'peak err':>16}{'recovery [s]':>14}"
+                 + ("" if m.task else f"{'max |effort|':>16}"))
+    for k, a in enumerate(m.axes):
+        row = (f"{a.coordinate or a.name:<12}{_fmt(a.settling_time, '.4f'):>14}"
+               f"{_fmt(a.steady_state_error, '.3e', a.unit):>16}{_fmt(a.peak_error, '.3e', a.unit):>16}"
+               f"{_fmt(a.recovery_time, '.4f'):>14}")
+        if not m.task:
+            row += f"{_fmt(m.max_abs_tau[k], '.4g', spec.axes[k].effort_unit):>16}"
+        lines.append(row)
+    if m.task:
+        lines.append(f"{'axis':<12}{'max |effort|':>16}")
+        lines += [f"{ax.name:<12}{_fmt(v, '.4g', ax.effort_unit):>16}" for ax, v in zip(spec.axes, m.max_abs_tau)]
+    sync = m.sync
+    if m.sync_error is None:
+        lines.append(f"sync error: none, mode {spec.coupling.mode.value!r} synchronizes no coordinates"
+                     + (" (acceptance.sync_error_max does not apply)" if spec.acceptance.sync_error_max else ""))
+    elif sync.rows is None:
+        lines.append(f"sync error (last second, {sync.definition}): {_fmt(m.sync_error, '.3e', sync.units[0])}")
+    else:
+        lines.append(f"sync error (last second, largest |(T e_h)_j|): {_fmt(m.sync_error, '.3e')}")
+        lines += [f"  {name:<28}{_fmt(v, '.3e', unit):>16}"
+                  for name, unit, v in zip(sync.names, sync.units, m.sync_components)]
+    return "\n".join(lines)

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design.law import Design
+from ..synthesis.law import Design
 from .simulate import plant_values, run_sim
 
 PER_AXIS = ("inertia_scale", "viscous", "coulomb", "load", "step_torque")

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..design.law import COND_WARN, Design, design
+from ..synthesis.law import COND_WARN, Design, design
 from ..emit import codegen
 from ..spec.model import Law, Mode, Spec
 from ..toolchain import ccontroller
@@ -290,9 +290,27 @@ def _simulated(d: Design, result) -> list[Check]:
             out.append(Check(f"acceptance.{figure}.{a.name}", value if value is not None else "none",
                              f"<= {limit:g}", ok, f"acceptance.{key}"))
     if acc.sync_error_max is not None:
-        out.append(Check("acceptance.sync_error", m.sync_error, f"<= {acc.sync_error_max:g}",
-                         m.sync_error <= acc.sync_error_max, "acceptance.sync_error_max"))
+        out += _sync_acceptance(spec, m, acc.sync_error_max)
     return out
+
+
+def _sync_acceptance(spec: Spec, m, limit: float) -> list[Check]:
+    """The sync error as the mode defines it (metrics.py): the spread of the axes' errors, or in the
+    task modes each sync component of T e_h; plain task mode synchronizes nothing: the limit cannot apply."""
+    path, sync = "acceptance.sync_error_max", m.sync
+    if m.sync_error is None:
+        return [Check("acceptance.sync_error", "not applicable", f"<= {limit:g}", False, path,
+                      f"mode {spec.coupling.mode.value!r} synchronizes no coordinates (no T), so there is no sync "
+                      "error to hold to this limit: remove acceptance.sync_error_max, or use task_sync / "
+                      "task_coupled_error with a T whose difference rows say what to synchronize")]
+    if sync is None or sync.rows is None:
+        unit = sync.units[0] if sync else ""
+        return [Check("acceptance.sync_error", m.sync_error, f"<= {limit:g}", m.sync_error <= limit, path,
+                      f"{sync.definition if sync else 'max_k e_k - min_k e_k'} over the last second"
+                      + (f", in {unit}" if unit else ""))]
+    return [Check(f"acceptance.sync_error.row{j}", v, f"<= {limit:g}", v <= limit, path,
+                  f"|{name}| (row {j} of T times e_h) over the last second{', in ' + unit if unit else ''}")
+            for j, name, unit, v in zip(sync.indices, sync.names, sync.units, m.sync_components)]
 
 
 def _sweep_checks(d: Design, exe: Path, runs: int, seed: int | None, progress) -> list[Check]:

@@ -3,6 +3,9 @@
 A build is written into a fresh temporary folder beside the target and swapped in whole (Linux
 renameat2 RENAME_EXCHANGE, else two renames), so a failed or killed build leaves the previous output
 whole; builds into one folder take turns on a flock of it, and each cleans up after a killed one.
+An existing `DIR/<name>` is replaced only if it is a syncgen build holding nothing but the files its
+manifest lists and the manifest: a folder of the user's, a file, a symbolic link, an unreadable
+manifest or an extra file is refused (EnvironmentProblem, exit 3) and left as it was.
 """
 
 from __future__ import annotations
@@ -11,13 +14,15 @@ import contextlib
 import ctypes
 import ctypes.util
 import errno
+import json
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ..errors import EnvironmentProblem, SyncgenError
+from ..errors import EnvironmentProblem
 
 MANIFEST = "manifest.json"
 
@@ -113,28 +118,74 @@ def _recover(out_dir: Path, target: Path) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
+def _check_out_dir(out_dir: Path) -> None:
+    """-o must be a folder, or a link to one, or not exist yet."""
+    if out_dir.is_symlink() and not out_dir.exists():
+        raise EnvironmentProblem(f"{out_dir} is a symbolic link to nothing; give -o a folder")
+    if out_dir.exists() and not out_dir.is_dir():
+        raise EnvironmentProblem(f"{out_dir} exists and is not a folder; give -o a folder (the build goes into "
+                                 f"a folder inside it)")
+
+
+def _foreign(target: Path) -> str | None:
+    """Why `target` is not a syncgen build that may be replaced whole (None: it is one)."""
+    manifest = target / MANIFEST
+    try:
+        if not stat.S_ISREG(manifest.lstat().st_mode):
+            return f"its {MANIFEST} is not a regular file"
+        listed = json.loads(manifest.read_bytes())["files"]
+        if not isinstance(listed, dict) or not all(isinstance(k, str) for k in listed):
+            raise TypeError
+    except FileNotFoundError:
+        return f"it has no {MANIFEST}, so it is not a syncgen build"
+    except (OSError, ValueError, KeyError, TypeError, UnicodeDecodeError):
+        return f"its {MANIFEST} cannot be read as a syncgen manifest"
+    entries = sorted(os.listdir(target))
+    extra = [e for e in entries if e != MANIFEST and e not in listed]
+    if extra:
+        return "it holds files syncgen did not write: " + ", ".join(repr(e) for e in extra[:20]) + \
+            (f" and {len(extra) - 20} more" if len(extra) > 20 else "")
+    odd = [e for e in entries if not stat.S_ISREG((target / e).lstat().st_mode)]
+    if odd:
+        return "these are not regular files: " + ", ".join(repr(e) for e in odd[:20])
+    return None
+
+
+def _check_target(target: Path) -> None:
+    """Under the lock: refuse to replace anything but a syncgen build (or nothing)."""
+    if target.is_symlink():
+        raise EnvironmentProblem(f"{target} is a symbolic link; syncgen replaces a build folder whole and does "
+                                 f"not follow links: remove it, or build into the folder it points to with -o")
+    if not target.exists():
+        return
+    if not target.is_dir():
+        raise EnvironmentProblem(f"{target} exists and is not a folder; not overwriting it: move it away, or "
+                                 f"build with -o into another folder")
+    why = _foreign(target)
+    if why is not None:
+        raise EnvironmentProblem(f"{target} exists and {why}; not replacing it (a build replaces the whole "
+                                 f"folder): move it away, or build with -o into another folder")
+
+
 def write(files: dict[str, bytes], out_dir: Path, name: str, on_wait=None) -> Path:
     """Write `files` as the folder out_dir/name, replacing any previous one atomically.
 
     The files go to a temporary sibling first; only when all are written and synced is it swapped
     into place, so a failure or a kill at any point leaves the previous output whole. Builds into
     one folder take turns on a lock on it (`on_wait()` is called when this one has to wait); each
-    cleans up after a killed one."""
+    cleans up after a killed one. Only a previous syncgen build is replaced (`_check_target`)."""
     out_dir = Path(out_dir)
     target = out_dir / name
     try:
+        _check_out_dir(out_dir)
         created = not out_dir.exists()
         out_dir.mkdir(parents=True, exist_ok=True)
         if created:
             _fsync_dir(out_dir.parent)
         with _locked(out_dir, on_wait) as locked:
-            if target.is_symlink():
-                raise SyncgenError(f"{target} is a symbolic link; syncgen replaces a build folder whole and does "
-                                   f"not follow links: remove it, or build into the folder it points to with -o")
-            if locked:
+            if locked and not target.is_symlink():
                 _recover(out_dir, target)
-            if target.exists() and not target.is_dir():
-                raise SyncgenError(f"{target} exists and is not a folder; not overwriting it")
+            _check_target(target)
             _write_locked(files, out_dir, target)
             _fsync_dir(out_dir)
     except OSError as exc:

@@ -1,6 +1,6 @@
 """The data model of a spec: the frozen dataclasses that `spec.load` returns, and their enums.
 
-Every field is already checked when one of these exists (spec.py reads and checks; docs/spec.md
+Every field is already checked when one of these exists (loader.py and scenario.py read and check; docs/spec.md
 documents each key). Nothing here reads YAML.
 """
 

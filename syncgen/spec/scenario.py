@@ -1,6 +1,6 @@
 """The `simulation` and `acceptance` sections of spec format v1: the validation scenario (true
 plant, reference, events, sensors, uncertainty ranges) and the limits it is judged by, with the
-checks that a limit can be measured at all in that scenario. spec.py reads the rest of the format
+checks that a limit can be measured at all in that scenario. loader.py reads the rest of the format
 and calls these; the meaning of every key is in docs/spec.md.
 """
 
@@ -11,51 +11,30 @@ import struct
 
 from .model import (SETTLING_BAND, Acceptance, Event, Plant, Reference, Sensors, Simulation, StepDisturbance,
                     Uncertainty)
-from .reader import Ctx, Map, choice, describe, number, short, vector
+from .reader import PARAM_RANGE, Ctx, Map, choice, describe, number, prefix_hint, short, vector
 
 # positions the simulation starts at or tracks: within what every real type (float too) represents
 POSITION = {"ge": -1e12, "le": 1e12}
+REFERENCE_KEYS = ("value", "type", "amplitude", "frequency", "offset", "phase")   # of both reference types
+MAX_STEPS = 5e7       # samples of one simulation: well within a 32-bit C long (<name>_sim.c counts in long)
 
 
-def read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
+def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ...] | None = None) -> Simulation:
+    """`inertia`: the axes' nominal inertia, to check the true inertia (times inertia_scale) too."""
+    inertia = inertia or (1.0,) * n
     m = Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
                                         "uncertainty", "initial_position"))
-    duration = number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600)
-    if duration / ts > 5e7:
+    duration = number(ctx, m.get("duration", 5.0), "simulation.duration", gt=0, le=600,
+                      hint=prefix_hint("seconds", ts, 600.0, ratio=1.0))
+    # the simulation's step count (a C long in <name>_sim.c, at least 32 bits) and at least one step
+    if duration / ts > MAX_STEPS:
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
-    p = Map(ctx, m.optional("plant", {}), "simulation.plant",
-             ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
-    step = None
-    if p.get("step_disturbance") is not None:
-        s = Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
-        step = StepDisturbance(number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
-                               vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
-    plant = Plant(
-        inertia_scale=vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0),
-        viscous=vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
-        coulomb=vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
-        coupling_stiffness=number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
-        load=vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
-        step_disturbance=step)
-
-    r = m.optional("reference", {"type": "constant", "value": 1.0})
-    if not isinstance(r, dict):
-        raise ctx.error("simulation.reference", f"must be a mapping, got {describe(r)}")
-    rtype = choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
-    if rtype == "constant":
-        rm = Map(ctx, r, "simulation.reference", ("type", "value"))
-        reference = Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n,
-                                                 **POSITION), 0.0)
-    else:
-        rm = Map(ctx, r, "simulation.reference", ("type", "amplitude", "frequency", "offset", "phase"))
-        reference = Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n,
-                                                 **POSITION),
-                              number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0,
-                                      lt=0.5 / ts),
-                              vector(ctx, rm.optional("offset", 0.0), "simulation.reference.offset", n, **POSITION),
-                              vector(ctx, rm.optional("phase", 0.0), "simulation.reference.phase", n))
+    if duration < ts:
+        raise ctx.error("simulation.duration", f"must be at least one sample (sample_time {ts:g} s), got {duration:g}")
+    plant = _read_plant(ctx, m.get("plant", {}), n, inertia)
+    reference = _read_reference(ctx, m.get("reference", {"type": "constant", "value": 1.0}), n, ts)
     events = []
-    raw_events = m.optional("events", [])
+    raw_events = m.get("events", [])
     if not isinstance(raw_events, list):
         raise ctx.error("simulation.events", f"must be a list of events, got {describe(raw_events)}")
     for i, item in enumerate(raw_events):
@@ -63,38 +42,100 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float) -> Simulation:
         e = Map(ctx, item, path, ("at", "axis", "tracking"))
         at = number(ctx, e.required("at"), f"{path}.at", ge=0)
         if at > duration:
+            extra = prefix_hint("seconds", 0.0, duration)(at)
             raise ctx.error(f"{path}.at", f"{at:g} s is after the end of the simulation "
-                            f"(simulation.duration {duration:g} s): the event would never happen")
+                            f"(simulation.duration {duration:g} s): the event would never happen"
+                            + (f"; {extra}" if extra else ""))
         axis = e.required("axis")
         if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
             raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {short(axis)}")
         events.append(Event(at, axis, choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
     events.sort(key=lambda ev: ev.at)
-    s = Map(ctx, m.optional("sensors", {}), "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
-    counts = s.get("encoder_counts_per_rad")
-    if counts is not None:
-        counts = number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0)
-    velocity = choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
-    bandwidth = number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0)
-    if s.has("bandwidth") and velocity != "filtered_difference":
-        raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
+    sensors = _read_sensors(ctx, m.get("sensors", {}))
     default_record = max(ts, min(1e-3, duration / 5000.0))
-    record = number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0)
+    # at most the duration: the number of samples between rows is a C long in <name>_sim.c
+    record = number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0,
+                    le=duration, hint=prefix_hint("seconds", ts, duration))
     if record < ts:
         raise ctx.error("simulation.record_interval", f"must be >= sample_time ({ts:g}), got {record:g}")
     if duration / record > 2e6:
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
-    initial = vector(ctx, m.optional("initial_position", 0.0), "simulation.initial_position", n,
+    initial = vector(ctx, m.get("initial_position", 0.0), "simulation.initial_position", n,
                      **POSITION)
-    return Simulation(duration, plant, reference, tuple(events), Sensors(counts, velocity, bandwidth), record,
-                      _read_uncertainty(ctx, m.optional("uncertainty", {})), initial)
+    return Simulation(duration, plant, reference, tuple(events), sensors, record,
+                      _read_uncertainty(ctx, m.get("uncertainty", {}), inertia), initial)
 
 
-UNCERTAIN = {"inertia_scale": {"gt": 0}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},
+def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...]) -> Plant:
+    p = Map(ctx, value, "simulation.plant",
+            ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
+    step = None
+    if p.has("step_disturbance"):
+        s = Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
+        step = StepDisturbance(number(ctx, s.required("at"), "simulation.plant.step_disturbance.at", ge=0),
+                               vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
+    scale = vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0, param=True)
+    path = "simulation.plant.inertia_scale" + ("" if not isinstance(p.get("inertia_scale"), list) else "[{k}]")
+    for k, (a, s_k) in enumerate(zip(inertia, scale)):
+        true_inertia(ctx, a, s_k, path.format(k=k), k)
+    return Plant(
+        inertia_scale=scale,
+        viscous=vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
+        coulomb=vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
+        coupling_stiffness=number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
+        load=vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
+        step_disturbance=step)
+
+
+def true_inertia(ctx: Ctx, a: float, scale: float, path: str, k: int) -> float:
+    """The simulated plant's inertia a_k s_k, written into <name>_sim.c: within the magnitude range of
+    the nominal inertia (PARAM_RANGE), so that it and its reciprocal are normal, finite doubles."""
+    product = a * scale
+    if not PARAM_RANGE[0] <= product <= PARAM_RANGE[1]:
+        raise ctx.error(path, f"the true inertia of axis {k}, inertia x inertia_scale = {a:g} x {scale:g} = "
+                              f"{product:g}, must lie within {PARAM_RANGE[0]:g} to {PARAM_RANGE[1]:g}, as the "
+                              "nominal inertia does")
+    return product
+
+
+def _read_reference(ctx: Ctx, r, n: int, ts: float) -> Reference:
+    if not isinstance(r, dict):
+        raise ctx.error("simulation.reference", f"must be a mapping, got {describe(r)}")
+    rtype = choice(ctx, r.get("type"), "simulation.reference.type", ("constant", "sine"))
+    if rtype == "constant":
+        rm = Map(ctx, r, "simulation.reference", ("type", "value"), null_ok=REFERENCE_KEYS)
+        return Reference("constant", vector(ctx, rm.required("value"), "simulation.reference.value", n,
+                                            **POSITION), 0.0)
+    rm = Map(ctx, r, "simulation.reference", REFERENCE_KEYS[1:], null_ok=REFERENCE_KEYS)
+
+    def rad_per_s(f: float) -> str | None:
+        hz = f / (2 * math.pi)
+        return f"the frequency is in Hz; if {f:g} is in rad/s, write {hz:.4g}" if hz < 0.5 / ts else None
+    return Reference("sine", vector(ctx, rm.required("amplitude"), "simulation.reference.amplitude", n, **POSITION),
+                     number(ctx, rm.required("frequency"), "simulation.reference.frequency", gt=0, lt=0.5 / ts,
+                            param=True, hint=rad_per_s),
+                     vector(ctx, rm.get("offset", 0.0), "simulation.reference.offset", n, **POSITION),
+                     vector(ctx, rm.get("phase", 0.0), "simulation.reference.phase", n, **POSITION))
+
+
+def _read_sensors(ctx: Ctx, value) -> Sensors:
+    s = Map(ctx, value, "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
+    counts = s.get("encoder_counts_per_rad")
+    if counts is not None:
+        counts = number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0, param=True)
+    velocity = choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
+    # bandwidth x sample_time sets the filter's coefficient 1 - exp(-bandwidth Ts), written into <name>_sim.c
+    bandwidth = number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0, param=True)
+    if s.has("bandwidth") and velocity != "filtered_difference":
+        raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
+    return Sensors(counts, velocity, bandwidth)
+
+
+UNCERTAIN = {"inertia_scale": {"gt": 0, "param": True}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},
              "coupling_stiffness": {"ge": 0}, "load": {}, "step_torque": {}}
 
 
-def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
+def _read_uncertainty(ctx: Ctx, value, inertia: tuple[float, ...]) -> Uncertainty:
     m = Map(ctx, value, "simulation.uncertainty", tuple(UNCERTAIN) + ("seed",))
     ranges = []
     for key, bounds in UNCERTAIN.items():
@@ -108,8 +149,12 @@ def _read_uncertainty(ctx: Ctx, value) -> Uncertainty:
         hi = number(ctx, pair[1], f"{path}[1]", **bounds)
         if hi < lo:
             raise ctx.error(path, f"must be [low, high] with low <= high, got [{lo:g}, {hi:g}]")
+        if key == "inertia_scale":      # every drawn true inertia must be one the simulation can hold
+            for k, a in enumerate(inertia):
+                true_inertia(ctx, a, lo, f"{path}[0]", k)
+                true_inertia(ctx, a, hi, f"{path}[1]", k)
         ranges.append((key, lo, hi))
-    seed = m.optional("seed", 1)
+    seed = m.get("seed", 1)
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 63:
         raise ctx.error("simulation.uncertainty.seed", f"must be a whole number >= 0, got {short(seed)}")
     return Uncertainty(tuple(ranges), seed)
@@ -128,10 +173,11 @@ def _resolution(x: float, real: str) -> float:
     return 2.0 ** max(math.frexp(abs(x))[1] - 24, -149) if x else 2.0 ** -149
 
 
-def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str) -> Acceptance:
+def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str,
+                    synchronizes: bool = True) -> Acceptance:
     keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
     m = Map(ctx, value, "acceptance", keys)
-    vals = [None if m.get(k) is None else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
+    vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
     acc = Acceptance(*vals)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
@@ -161,6 +207,10 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
                                 f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
                                 f"initial error the controller sees, is {band:.3g} rad, finer than {what}, "
                                 f"so it cannot be measured {where}")
+    if acc.sync_error_max is not None and not synchronizes:
+        raise ctx.error("acceptance.sync_error_max", "mode 'task' synchronizes nothing (its error is h(q) - h_ref "
+                        "alone), so there is no synchronization error to limit; use task_sync or "
+                        "task_coupled_error, or drop the key")
     if acc.peak_error_max is not None and not sim.events:
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
                         "simulation.events is empty")

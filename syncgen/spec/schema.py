@@ -1,6 +1,6 @@
 """JSON Schema (draft 2020-12) of spec format v1, for editors' completion and checking.
 
-The loader (spec.py) is the authority: it checks everything here and the semantics the schema
+The loader (loader.py) is the authority: it checks everything here and the semantics the schema
 cannot say (matrix dimensions against the number of axes, regularity, keys per mode).
 """
 
@@ -55,8 +55,10 @@ SCHEMA: dict = {
         "real": {"enum": ["double", "float"], "default": "double"},
         "axes": {"type": "array", "minItems": 1, "maxItems": 256, "items": {
             "type": "object", "required": ["name", "inertia"], "additionalProperties": False,
-            "properties": {"name": IDENT, "inertia": {**POSITIVE, "description": "nominal a_k, kg m^2"},
-                           "torque_limit": {**POSITIVE, "description": "N m"}}}},
+            "properties": {"name": IDENT, "inertia": {**POSITIVE, "description": "nominal a_k, kg m^2 (linear: kg)"},
+                           "torque_limit": {**POSITIVE, "description": "N m (linear: N)"},
+                           "motion": {"enum": ["rotary", "linear"], "default": "rotary",
+                                      "description": "units of the axis: rad, N m (rotary) or m, N (linear)"}}}},
         "disturbance_observer": {"type": "object", "required": ["gain"], "additionalProperties": False,
                                  "properties": {"gain": _per_axis(POSITIVE, "DOB gain l, 1/s")}},
         "coupling": {"type": "object", "required": ["mode"], "additionalProperties": False, "properties": {
@@ -75,7 +77,13 @@ SCHEMA: dict = {
                      "matrix": {"type": "array", "items": {"type": "array", "items": NUMBER}},
                      "constants": {"type": "object", "additionalProperties": NUMBER},
                      "domain": {"type": "object", "additionalProperties": {
-                         "type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2}}}},
+                         "type": "array", "items": NUMBER, "minItems": 2, "maxItems": 2}},
+                     "coordinates": {"type": "array", "maxItems": 6,
+                                     "description": "name and unit of each task coordinate (labels only)",
+                                     "items": {"oneOf": [IDENT, {
+                                         "type": "object", "required": ["name"], "additionalProperties": False,
+                                         "properties": {"name": IDENT,
+                                                        "unit": {"type": "string", "maxLength": 16}}}]}}}},
         "control": {"type": "object", "required": ["C", "law", "observer_gain"], "additionalProperties": False,
                     "properties": {**LOOP_PROPS, "sync": {"type": "object", "additionalProperties": False,
                                                           "properties": LOOP_PROPS}}},
@@ -101,7 +109,7 @@ SCHEMA: dict = {
                 {"type": "object", "required": ["type", "amplitude", "frequency"], "additionalProperties": False,
                  "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(POSITION, "rad"),
                                 "frequency": {**POSITIVE, "description": "Hz"},
-                                "offset": _per_axis(POSITION, "rad"), "phase": _per_axis(NUMBER, "rad")}}]},
+                                "offset": _per_axis(POSITION, "rad"), "phase": _per_axis(POSITION, "rad")}}]},
             "events": {"type": "array", "items": {
                 "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
                 "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},

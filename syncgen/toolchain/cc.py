@@ -26,13 +26,18 @@ class CompileError(Exception):
 
 def find_cc() -> str:
     """$CC, else cc, gcc or clang on PATH. Raises EnvironmentProblem (exit 3) if there is none."""
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for cc in candidates:
-        path = shutil.which(cc.split()[0])
-        if path:
+    chosen = os.environ.get("CC", "").strip()
+    if chosen:
+        if shutil.which(chosen.split()[0]):
+            return chosen
+        raise EnvironmentProblem(f"the C compiler {chosen.split()[0]!r} named by $CC ({chosen!r}) was not found; "
+                                 "set $CC to an installed compiler, or unset it to use cc, gcc or clang; "
+                                 "this command compiles the generated code")
+    for cc in ("cc", "gcc", "clang"):
+        if shutil.which(cc):
             return cc
-    raise EnvironmentProblem("no C compiler found (set $CC, or install gcc or clang); "
-                             "this command compiles the generated code")
+    raise EnvironmentProblem("no C compiler found: none of cc, gcc, clang is on PATH (install gcc or clang, "
+                             "or set $CC); this command compiles the generated code")
 
 
 def compile_c(sources: list[Path], output: Path, cc: str | None = None, flags: tuple[str, ...] = (),

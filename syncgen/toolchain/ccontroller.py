@@ -56,10 +56,22 @@ class Controller:
         self._init(ctypes.byref(self.state))
 
     def step(self, q, dq, ref, dref) -> tuple[int, np.ndarray]:
-        args = [np.ascontiguousarray(v, dtype=self.dtype).reshape(self.n) for v in (q, dq, ref, dref)]
+        args = [self._vector(arg, v) for arg, v in (("q", q), ("dq", dq), ("ref", ref), ("dref", dref))]
         tau = np.zeros(self.n, dtype=self.dtype)
         status = self._step(ctypes.byref(self.state), *args, tau)
         return int(status), tau
+
+    def _vector(self, arg: str, value) -> np.ndarray:
+        """`value` as the C step's array of n reals; a caller's mistake raises TypeError/ValueError naming `arg`."""
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise TypeError(f"{self.name}.step: {arg} must be {self.n} numbers (one per axis), "
+                            f"got {type(value).__name__} {value!r:.80}") from None
+        if arr.size != self.n or arr.ndim > 1 and max(arr.shape) != arr.size:
+            raise ValueError(f"{self.name}.step: {arg} has {arr.size} value{'s' if arr.size != 1 else ''} "
+                             f"(shape {arr.shape}); expected {self.n}, one per axis")
+        return np.ascontiguousarray(arr.reshape(self.n), dtype=self.dtype)
 
     def set_tracking_enabled(self, axis: int, enabled: bool) -> None:
         self._enable(ctypes.byref(self.state), int(axis), int(bool(enabled)))

@@ -1,0 +1,22 @@
+# expect: task.coordinates[1].unit: must not contain /*, */ or //
+syncgen: 1
+name: rig4
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3}
+  - {name: q2, inertia: 1.0e-3}
+  - {name: q3, inertia: 1.0e-3}
+  - {name: q4, inertia: 1.0e-3}
+disturbance_observer: {gain: 2500}
+coupling: {mode: task}
+task:
+  matrix: [[1, 1, 0, 0], [1, -1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]
+  coordinates: [x, {name: y, unit: "m */ x"}, z, w]  # <- error
+control:
+  C: [250, 100, 250, 330]
+  law: {type: linear, K: 6.5}
+  observer_gain: 2500
+simulation:
+  duration: 1
+  reference: {type: constant, value: [1, 2, 3, 4]}
+acceptance: {settling_time_max: 1.5}

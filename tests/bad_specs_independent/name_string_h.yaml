@@ -1,0 +1,13 @@
+# path: name @ 4
+# a controller named string writes string.h, which shadows <string.h>
+syncgen: 1
+name: string
+sample_time: 1.0e-4
+axes:
+  - {name: left, inertia: 12.0, torque_limit: 800}
+  - {name: right, inertia: 12.0, torque_limit: 800}
+disturbance_observer: {gain: 800}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control: {C: [40, 40], law: {type: linear, K: 15}, observer_gain: 800}
+simulation:
+  duration: 2

@@ -1,0 +1,13 @@
+# path: sample_time @ 5
+# 125 meant as microseconds
+syncgen: 1
+name: gantry
+sample_time: 125
+axes:
+  - {name: left, inertia: 12.0, torque_limit: 800}
+  - {name: right, inertia: 12.0, torque_limit: 800}
+disturbance_observer: {gain: 800}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control: {C: [40, 40], law: {type: linear, K: 15}, observer_gain: 800}
+simulation:
+  duration: 2
