@@ -26,6 +26,7 @@
 #define TS 2.85e-05
 #define STEPS 175439L
 #define RECORD_EVERY 35L
+#define STEADY_FROM 140352L   /* the first step of the last second (saturation is counted from it) */
 #define COULOMB_WIDTH 0.01
 #define TWO_PI 6.283185307179586
 
@@ -97,6 +98,10 @@ static double measure(double q)
 int main(int argc, char **argv)
 {
     static paper4_coupled_error_state ctl;
+    /* the torque limits as the controller saturates to them (0: none), and the steps of the last
+     * second at which each axis's torque sat on its limit */
+    static const paper4_coupled_error_real tau_limit[N] = { 0.0, 0.0, 0.0, 0.0 };
+    long at_limit[N] = {0};
     double q[N], w[N] = {0}, tau[N] = {0}, qm_prev[N], vel[N] = {0}, max_tau[N] = {0};
     paper4_coupled_error_real cq[N], cdq[N], cref[N], cdref[N], ctau[N];
     long k, rejected = 0;
@@ -184,6 +189,9 @@ int main(int argc, char **argv)
             if (fabs(tau[i]) > max_tau[i]) {
                 max_tau[i] = fabs(tau[i]);
             }
+            if (k >= STEADY_FROM && tau_limit[i] > 0 && fabs(tau[i]) >= (double)tau_limit[i]) {
+                at_limit[i]++;
+            }
         }
         if (k % RECORD_EVERY == 0 || k == STEPS) {
             fprintf(out, "%.9g", t);
@@ -199,6 +207,8 @@ int main(int argc, char **argv)
         fclose(out);
         printf("{\"steps\": %ld, \"rejected_steps\": %ld, \"max_abs_tau\": [", STEPS + 1, rejected);
         for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", max_tau[i]);
+        printf("], \"saturated_fraction\": [");
+        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", (double)at_limit[i] / (double)(STEPS + 1 - STEADY_FROM));
         status = 1;
         for (i = 0; i < N; i++) {
             if (!isfinite(q[i]) || !isfinite(w[i])) {

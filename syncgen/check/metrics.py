@@ -14,9 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..spec.model import SETTLING_BAND
+from ..spec.model import SETTLING_BAND, STEADY_WINDOW
 
-STEADY_WINDOW = 1.0        # s: steady-state and sync figures are taken over the last second
 SPREAD = "max_k e_k - min_k e_k"
 
 

@@ -25,6 +25,7 @@ from . import certify, roundoff, sweep as _sweep
 from .simulate import compile_sim, run_sim
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
+SATURATION_MAX = 0.01        # share of the last second a torque may sit on its limit
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)
 ALPHA_MARGIN_MIN = 2.0        # alpha may grow or shrink by this factor before Omega turns singular
 # C vs CasADi (which evaluates in double): every output within its rounding-error bound in the spec's
@@ -274,11 +275,16 @@ def _simulated(d: Design, result) -> list[Check]:
     out = [Check("simulation.finite", "yes" if result.summary["finite"] else "no", "finite", result.summary["finite"]),
            Check("simulation.rejected_steps", result.summary["rejected_steps"], "== 0",
                  result.summary["rejected_steps"] == 0)]
+    # the torque is saturated, so its peak cannot exceed the limit: what can fail is how long it sits there
+    fractions = result.summary["saturated_fraction"]
     for k, ax in enumerate(spec.axes):
         if ax.torque_limit is not None:
-            peak = m.max_abs_tau[k]
-            out.append(Check(f"simulation.torque_limit.{ax.name}", peak, f"<= {ax.torque_limit:g}",
-                             peak <= ax.torque_limit * (1 + 1e-6), f"axes[{k}].torque_limit"))
+            share = fractions[k]
+            out.append(Check(f"simulation.saturation.{ax.name}", share, f"<= {SATURATION_MAX:g}",
+                             share <= SATURATION_MAX, f"axes[{k}].torque_limit",
+                             f"fraction of the last second's steps at which the {ax.effort_unit} command sat on "
+                             f"its limit {ax.torque_limit:g} {ax.effort_unit} (peak |command| "
+                             f"{m.max_abs_tau[k]:.4g}); a loop that limit-cycles between its limits fails here"))
     for key, figure in (("settling_time_max", "settling_time"), ("steady_state_error_max", "steady_state_error"),
                         ("peak_error_max", "peak_error")):
         limit = getattr(acc, key)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 import jinja2
 
 from ..errors import SpecError
-from ..spec.model import Mode
+from ..spec.model import STEADY_WINDOW, Mode
 from ..version import __version__
 from . import docs
 from .ctext import comment_text, real_literal
@@ -84,6 +84,7 @@ def _context(d: Design) -> dict:
         reenable_doc = ("In this mode the loop's observer keeps running while an axis is lost (it is fed the "
                         "torque actually applied), so re-enabling restarts nothing.")
     steps = int(round(sim.duration / ts))
+    steady_from = max(0, math.ceil(steps - STEADY_WINDOW / ts - 1e-9))      # the first step of the last second
     record_every = max(1, int(round(sim.record_interval / ts)))
     events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
                "enabled": 1 if ev.tracking == "restored" else 0} for ev in sim.events]
@@ -118,6 +119,8 @@ def _context(d: Design) -> dict:
         "reenable_doc": reenable_doc, "reenable_offset": reenable.offset if reenable else None,
         # validation simulation
         "axes": [ax.name for ax in spec.axes], "ts": repr(ts), "steps": steps, "record_every": record_every,
+        "steady_from": steady_from,
+        "tau_limits": ", ".join(real_literal(ax.torque_limit or 0.0, spec.real) for ax in spec.axes),
         "coulomb_width": repr(COULOMB_WIDTH),
         "inertia": _join(ax.inertia * s for ax, s in zip(spec.axes, plant.inertia_scale)),
         "viscous": _join(plant.viscous), "coulomb": _join(plant.coulomb), "load": _join(plant.load),

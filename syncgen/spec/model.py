@@ -24,6 +24,7 @@ TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 NAMED_MATRICES = ("hadamard", "common_difference")
 SETTLING_BAND = 0.02       # settling: |e_k| stays within 2% of |e_k(0)| (metrics.py)
+STEADY_WINDOW = 1.0        # s: steady-state, sync and saturation figures are taken over the last second
 
 
 class Law(str, enum.Enum):
@@ -151,6 +152,15 @@ class Uncertainty:
 
 
 @dataclass(frozen=True)
+class DesignSweep:
+    """The spec's `sweep` section: ranges of factors on its gains, drawn by `verify --sweep N`,
+    and the two gains of the pass/fail map that `verify --plot DIR` draws on a grid x grid lattice."""
+    gains: tuple[tuple[str, float, float], ...]    # (gain key such as control.law.K, low, high factor)
+    map: tuple[str, str] | None                    # (x, y) gain keys of the map; None: no map
+    grid: int = 8                                  # map cells per side
+
+
+@dataclass(frozen=True)
 class Simulation:
     duration: float
     plant: Plant
@@ -187,6 +197,7 @@ class Spec:
     sha256: str                    # of the spec file's bytes
     lines: tuple[tuple[str, int], ...] = ()
     task: Task | None = None       # the task modes' h(q)
+    sweep: DesignSweep | None = None   # the `sweep` section: gain ranges and the pass/fail map
 
     @property
     def n(self) -> int:
