@@ -42,3 +42,12 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None =
     """Every check of `spec` with its figure, threshold and verdict; `sweep` Monte Carlo runs over
     the spec's plant uncertainty (`progress(k)` is called as runs finish)."""
     return _verify(spec, sweep=sweep, cc=cc, seed=seed, progress=progress)
+
+
+def report(spec: Spec, out: str | Path, sweep: int = 0, cc: str | None = None, seed: int | None = None,
+           progress=None) -> tuple[Path, Report]:
+    """`syncgen report`: write one self-contained HTML page of `spec` to `out` (atomically): the spec,
+    every check of one verify run (the Report returned, the one the page shows), the simulation's plots,
+    the sweep's results with `sweep` runs, and the generated C API."""
+    from .check.report import write_report
+    return write_report(spec, out, sweep=sweep, seed=seed, cc=cc, progress=progress)

@@ -126,6 +126,27 @@ def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | 
 
 
 @main.command()
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("-o", "--out", "out_path", required=True, type=click.Path(path_type=Path),
+              help="The HTML file to write (self-contained: plots inline, no network, no JavaScript).")
+@click.option("--sweep", default=0, type=click.IntRange(min=0), metavar="N",
+              help="Also run N Monte Carlo simulations over the spec's simulation.uncertainty ranges.")
+@click.option("--seed", type=click.IntRange(min=0), help="Seed of the sweep (default: the spec's).")
+def report(spec: Path, out_path: Path, sweep: int, seed: int | None) -> None:
+    """Write one HTML page of SPEC: the spec, every verify check (failing first), the simulation's
+    plots, the sweep, the generated C API. Exit 0 when written, whatever the verdicts."""
+    s = _run(False, lambda: load(spec))
+    if sweep:
+        with click.progressbar(length=sweep, label="sweep", file=sys.stderr) as bar:
+            path, checks = _run(False, lambda: api.report(s, out_path, sweep=sweep, seed=seed, progress=bar.update))
+    else:
+        path, checks = _run(False, lambda: api.report(s, out_path, seed=seed))
+    failed = sum(not c.passed for c in checks.checks)
+    click.echo(f"wrote {path}: " + (f"{failed} of {len(checks.checks)} checks FAILED" if failed
+                                     else f"all {len(checks.checks)} checks passed"))
+
+
+@main.command()
 def schema() -> None:
     """Print the JSON Schema of the spec format."""
     from .spec.schema import SCHEMA
