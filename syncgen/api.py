@@ -38,10 +38,14 @@ def simulate(spec: Spec, cc: str | None = None) -> SimResult:
     return _simulate(design(spec), cc=cc)
 
 
-def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None) -> Report:
+def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None,
+           scheduler: str | None = None, plot_dir: str | Path | None = None) -> Report:
     """Every check of `spec` with its figure, threshold and verdict; `sweep` Monte Carlo runs over
-    the spec's plant uncertainty (`progress(k)` is called as runs finish)."""
-    return _verify(spec, sweep=sweep, cc=cc, seed=seed, progress=progress)
+    the spec's plant uncertainty and `sweep.gains` (`progress(k)` is called as runs finish), on the
+    Dask cluster at `scheduler` (an address tcp://host:8786 or a scheduler file) if given, else locally;
+    `plot_dir`: write the pass/fail map over the spec's `sweep.map` there (<name>_gain_map.png)."""
+    return _verify(spec, sweep=sweep, cc=cc, seed=seed, progress=progress, scheduler=scheduler,
+                   plot_dir=None if plot_dir is None else Path(plot_dir))
 
 
 def report(spec: Spec, out: str | Path, sweep: int = 0, cc: str | None = None, seed: int | None = None,

@@ -204,6 +204,15 @@ def _bases() -> dict[str, dict]:
                                                               "coupling_stiffness", "load", "step_torque")}
     cc["simulation"]["uncertainty"]["seed"] = 3
     bases["augmented_cc"] = cc
+    cc["sweep"] = {"gains": {k: [0.5, 2] for k in ("control.C", "control.law.K", "control.observer_gain",
+                                                   "control.sync.C", "control.sync.law.U",
+                                                   "control.sync.observer_gain", "coupling.lambda",
+                                                   "disturbance_observer.gain")},
+                   "map": ["control.law.K", "control.sync.C"], "grid": 4}
+    ce = copy.deepcopy(bases["paper4_coupled_error"])         # the sweep section's keys
+    ce["sweep"] = {"gains": {"control.law.K": [0.5, 2], "coupling.alpha": [0.5, 1]},
+                   "map": ["control.law.K", "coupling.alpha"], "grid": 4}
+    bases["augmented_sweep"] = ce
     return bases
 
 

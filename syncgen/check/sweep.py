@@ -1,21 +1,37 @@
-"""Monte Carlo robustness sweep: the compiled validation simulation over the plant's uncertainty.
+"""Monte Carlo robustness sweep: the compiled validation simulation over the plant's uncertainty and,
+where the spec has a `sweep` section, over its gains.
 
 Each run draws every uncertain plant parameter uniformly from its range in the spec's
-`simulation.uncertainty` (per axis independently), runs the simulation (in parallel over the
-cores), and judges it against `acceptance`. The worst run is reported as a `simulation.plant`
-block that replays it.
+`simulation.uncertainty` (per axis independently) and every gain factor of `sweep.gains`
+log-uniformly from its range, runs the simulation and judges it against `acceptance`. The worst run
+is reported as a `simulation.plant` block (and the gains) that replays it.
+
+Reproducibility: every run's plant and gains are drawn up front, on the client, from the seed
+(the plants from `numpy.random.default_rng(seed)` in run order, exactly as before gain ranges
+existed; the gains from a second stream, `SeedSequence(seed).spawn(2)[1]`, so adding gains leaves
+a seed's plants unchanged). A run is then a pure function of (spec, plant, gains): the local thread
+pool and a Dask cluster (sweepdask.py) give bit-identical scores for the same seed.
+
+Where the runs happen: without a scheduler, in a thread pool over this machine's cores (each run
+is a subprocess, so threads overlap fully): on the 2-core dev machine a 200-run sweep took 13.4 s
+there against 13.9 s on a running two-worker Dask cluster, plus 0.5 s to start a local one
+(benchmarks/sweep_dask.py), so no local cluster is started. With one, on that Dask cluster's workers (sweepdask.py). A run with
+gains is a design point of its own: designed and compiled where it runs (sweepgain.py).
 """
 
 from __future__ import annotations
 
+import functools
 import os
+import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..synthesis.law import Design
+from ..synthesis.law import Design, design
+from ..spec.model import Spec
 from .simulate import plant_values, run_sim
 
 PER_AXIS = ("inertia_scale", "viscous", "coulomb", "load", "step_torque")
@@ -23,32 +39,68 @@ PER_AXIS = ("inertia_scale", "viscous", "coulomb", "load", "step_torque")
 
 @dataclass(frozen=True)
 class SweepResult:
-    runs: int
-    passed: int
-    seed: int
-    worst_score: float            # largest figure / limit over the acceptance criteria (> 1: failed)
-    worst_plant: dict             # the worst run's plant, in spec keys (replayable)
-    worst_figures: dict
+    """What `verify --sweep N` found. Per-run tuples are in run order (run i is the i-th draw of the seed)."""
+    runs: int                     # number of runs
+    passed: int                   # runs with score <= 1
+    seed: int                     # the seed the runs were drawn from
+    worst_score: float            # largest figure / limit over the acceptance criteria (> 1: failed; inf: not finite)
+    worst_plant: dict             # the worst run's plant, in spec keys (replayable, plant_yaml)
+    worst_figures: dict           # its figures: settling_time, steady_state_error, sync_error, peak_error (or error)
+    worst_gains: dict = None      # its gain factors {gain key: factor} ({} without a `sweep` section)
+    scores: tuple = ()            # every run's score
+    figures: tuple = ()           # every run's figures (as worst_figures)
+    plants: tuple = ()            # every run's plant (spec keys)
+    gains: tuple = ()             # every run's gain factors
+    backend: str = "local"        # "local (threads: k)" or "dask <address> (workers: w, threads: k)"
+    batch: int = 1                # runs per task
+    threads: int = 1              # worker threads the runs were spread over
+    elapsed: float = 0.0          # s, wall time of the runs (with the engine's connection and shipping)
+    busy: float = 0.0             # s, the runs' own time, summed over runs
 
     @property
     def pass_rate(self) -> float:
         return self.passed / self.runs if self.runs else 1.0
 
+    @property
+    def overhead(self) -> float:
+        """s: the wall time not spent in runs on a busy thread (engine, shipping, imbalance)."""
+        return max(0.0, self.elapsed - self.busy / max(1, self.threads))
+
 
 def draw(d: Design, rng: np.random.Generator) -> dict:
     """One plant, in spec keys (inertia_scale, viscous, coulomb, coupling_stiffness, load, step_torque)."""
     spec = d.spec
-    p = spec.simulation.plant
-    base = {"inertia_scale": list(p.inertia_scale), "viscous": list(p.viscous), "coulomb": list(p.coulomb),
-            "load": list(p.load), "step_torque": list(p.step_disturbance.torque if p.step_disturbance else
-                                                     [0.0] * spec.n),
-            "coupling_stiffness": p.coupling_stiffness}
+    base = nominal_plant(spec)
     for name, lo, hi in spec.simulation.uncertainty.ranges:
         if name in PER_AXIS:
             base[name] = [float(v) for v in rng.uniform(lo, hi, spec.n)]
         else:
             base[name] = float(rng.uniform(lo, hi))
     return base
+
+
+def nominal_plant(spec: Spec) -> dict:
+    """The spec's `simulation.plant`, in the keys of `draw`."""
+    p = spec.simulation.plant
+    return {"inertia_scale": list(p.inertia_scale), "viscous": list(p.viscous), "coulomb": list(p.coulomb),
+            "load": list(p.load), "step_torque": list(p.step_disturbance.torque if p.step_disturbance else
+                                                     [0.0] * spec.n),
+            "coupling_stiffness": p.coupling_stiffness}
+
+
+def draw_gains(spec: Spec, rng: np.random.Generator) -> dict:
+    """One design point: a factor per gain of `sweep.gains`, log-uniform in its range."""
+    if spec.sweep is None:
+        return {}
+    return {key: float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) for key, lo, hi in spec.sweep.gains}
+
+
+def plan(d: Design, runs: int, seed: int) -> tuple[list[dict], list[dict]]:
+    """Every run's plant and gains, drawn up front: the same seed, the same runs, on every backend."""
+    rng = np.random.default_rng(seed)
+    plants = [draw(d, rng) for _ in range(runs)]
+    gain_rng = np.random.default_rng(np.random.SeedSequence(seed).spawn(2)[1])
+    return plants, [draw_gains(d.spec, gain_rng) for _ in range(runs)]
 
 
 def _to_sim(d: Design, plant: dict) -> dict:
@@ -81,25 +133,69 @@ def score(d: Design, result) -> tuple[float, dict]:
     return worst, figures
 
 
-def sweep(d: Design, exe: Path, runs: int, seed: int | None = None, progress=None) -> SweepResult:
-    seed = d.spec.simulation.uncertainty.seed if seed is None else seed
-    rng = np.random.default_rng(seed)
-    plants = [draw(d, rng) for _ in range(runs)]        # drawn up front: the same seed, the same runs
+@functools.lru_cache(maxsize=8)
+def design_of(spec: Spec) -> Design:
+    """The design of `spec`, once per process (a worker runs many batches of one spec)."""
+    return design(spec)
 
-    def one(i: int):
-        result = run_sim(d, exe, plant=_to_sim(d, plants[i]), tag=f".sweep{i}")
-        return score(d, result)
 
+def evaluate(spec: Spec, items, exe: Path | None, cc: str | None = None) -> list[tuple]:
+    """Run `items` [(index, plant, gains)] one after another: [(index, score, figures, seconds)].
+    A run without gains uses the compiled simulation `exe`; one with gains is its own design point."""
+    from .sweepgain import run_point
+    out = []
+    for i, plant, gains in items:
+        t0 = time.perf_counter()
+        if gains:
+            s, figures = run_point(spec, plant, gains, cc=cc, tag=f".sweep{i}")
+        else:
+            d = design_of(spec)
+            s, figures = score(d, run_sim(d, exe, plant=_to_sim(d, plant), tag=f".sweep{i}"))
+        out.append((i, s, figures, time.perf_counter() - t0))
+    return out
+
+
+def run_local(spec: Spec, items: list, exe: Path | None, progress=None, cc: str | None = None) -> tuple[list, int]:
+    """`evaluate` over a thread pool of this machine's cores, one run per task: (results, threads)."""
+    threads = os.cpu_count() or 1
     results = []
-    with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
-        for item in pool.map(one, range(runs)):
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        for item in pool.map(lambda it: evaluate(spec, [it], exe, cc)[0], items):
             results.append(item)
             if progress:
                 progress(1)
-    scores = [s for s, _ in results]
+    return results, threads
+
+
+def sweep(d: Design, exe: Path | None, runs: int, seed: int | None = None, progress=None,
+          scheduler: str | None = None, cc: str | None = None) -> SweepResult:
+    """`runs` Monte Carlo runs of design `d` (compiled simulation `exe`); on the Dask scheduler at
+    `scheduler` (an address or a scheduler file) if given, else locally. Raises EnvironmentProblem
+    when the scheduler cannot be reached or has no workers."""
+    seed = d.spec.simulation.uncertainty.seed if seed is None else seed
+    plants, gains = plan(d, runs, seed)
+    items = list(zip(range(runs), plants, gains))
+    t0 = time.perf_counter()
+    if scheduler:
+        from . import sweepdask
+        results, batch, threads, backend = sweepdask.run(d.spec, items, exe, scheduler, progress=progress)
+    else:
+        results, threads = run_local(d.spec, items, exe, progress=progress, cc=cc)
+        batch, backend = 1, f"local (threads: {threads})"
+    elapsed = time.perf_counter() - t0
+    return summarize(runs, seed, plants, gains, results, backend=backend, batch=batch, threads=threads,
+                     elapsed=elapsed)
+
+
+def summarize(runs: int, seed: int, plants: list, gains: list, results: list, **engine) -> SweepResult:
+    results = sorted(results, key=lambda r: r[0])
+    scores = tuple(r[1] for r in results)
     worst = int(np.argmax(scores)) if scores else 0
     return SweepResult(runs, sum(s <= 1.0 for s in scores), seed, scores[worst] if scores else 0.0,
-                       plants[worst] if plants else {}, results[worst][1] if results else {})
+                       plants[worst] if plants else {}, results[worst][2] if results else {},
+                       gains[worst] if gains else {}, scores, tuple(r[2] for r in results), tuple(plants),
+                       tuple(gains),
+                       busy=sum(r[3] for r in results), **engine)
 
 
 def plant_yaml(d: Design, plant: dict) -> str:

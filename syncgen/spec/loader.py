@@ -25,6 +25,7 @@ from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis, 
 from .matrix import named_matrix, read_matrix
 from .names import reserved_name
 from .reader import IDENT, Ctx, Map, choice, describe, identifier, number, prefix_hint, short, vector
+from .gains import read_sweep
 from .scenario import read_acceptance, read_simulation
 from .schemamsg import schema_message
 from .task import read_task
@@ -137,7 +138,7 @@ def schema_problem(tree) -> tuple[str, str] | None:
 def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     top = Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
                                "disturbance_observer", "coupling", "task", "control", "simulation",
-                               "acceptance"))
+                               "acceptance", "sweep"))
     version = top.required("syncgen")
     if isinstance(version, bool) or version != FORMAT_VERSION:
         raise ctx.error("syncgen", f"spec format version {short(version)} is not known to this syncgen "
@@ -187,10 +188,12 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
 
     acceptance = read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None, real,
                                  synchronizes=coupling.mode is not Mode.TASK)
-    return Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
+    spec = Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
                 lines=tuple(sorted(ctx.lines.items())), task=task)
+    sweep = read_sweep(ctx, top.get("sweep"), spec)     # needs the spec: which gains it has
+    return spec if sweep is None else dataclasses.replace(spec, sweep=sweep)
 
 
 def _read_axes(ctx: Ctx, value) -> tuple[Axis, ...]:

@@ -17,6 +17,11 @@ def _per_axis(item: dict, what: str) -> dict:
             "oneOf": [item, {"type": "array", "items": item, "minItems": 1, "maxItems": 256}]}
 
 
+# every gain a `sweep.gains` key may name (gains.gain_keys says which a given spec has)
+GAIN_KEYS = ("disturbance_observer.gain", "control.C", "control.law.K", "control.law.U", "control.observer_gain",
+             "control.sync.C", "control.sync.law.K", "control.sync.law.U", "control.sync.observer_gain",
+             "coupling.alpha", "coupling.lambda")
+
 IDENT = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$", "maxLength": 31}
 
 LAW = {
@@ -120,5 +125,16 @@ SCHEMA: dict = {
                 "bandwidth": {**POSITIVE, "description": "rad/s", "default": 2000}}}}},
         "acceptance": {"type": "object", "additionalProperties": False, "properties": {
             k: POSITIVE for k in ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")}},
+        "sweep": {"type": "object", "additionalProperties": False, "required": ["gains"],
+                  "description": "gain ranges for verify --sweep N and the pass/fail map of verify --plot DIR",
+                  "properties": {
+                      "gains": {"type": "object", "minProperties": 1, "additionalProperties": False,
+                                "description": "factors [low, high] on the spec's value of each gain",
+                                "properties": {k: {"type": "array", "items": POSITIVE, "minItems": 2, "maxItems": 2}
+                                               for k in GAIN_KEYS}},
+                      "map": {"type": "array", "items": {"enum": list(GAIN_KEYS)}, "minItems": 2, "maxItems": 2,
+                              "description": "the two gains (x, y) of the pass/fail map"},
+                      "grid": {"type": "integer", "minimum": 2, "maximum": 32, "default": 8,
+                               "description": "map cells per side"}}},
     },
 }
