@@ -1,7 +1,8 @@
 """The toolchain: the C compilers syncgen runs, and the generated C loaded back into Python.
 
 Owns: finding and running the system compiler (`cc`), the Cortex-M4F cross build and its footprint
-(`target`), and the generated controller through ctypes (`ccontroller`, `syncgen.load`).
+(`target`), the step's instructions counted under QEMU (`qemu_count`) and a cycle estimate from
+them (`m4cycles`), and the generated controller through ctypes (`ccontroller`, `syncgen.load`).
 May import: `syncgen.errors` and numpy; nothing of the other stages (it runs C, it does not make it).
 """
 

@@ -4,10 +4,13 @@ Measured with the target's cross compiler when it is installed (for a Cortex-M4F
 arm-none-eabi-gcc, -size and -nm from Debian's gcc-arm-none-eabi, with libnewlib-arm-none-eabi for
 <math.h>): `<name>.c` is compiled alone with the target's flags; arm-none-eabi-size gives the
 sections, -fstack-usage -fcallgraph-info=su the stack frame of every function of the file and who
-calls whom, and arm-none-eabi-nm -u the functions it needs from the libraries.
+calls whom, and arm-none-eabi-nm -u the functions it needs from the libraries. When qemu-system-arm
+is installed too, the step's instructions are counted by running it (`step_timing`, qemu_count),
+with a cycle estimate from the core's instruction timings (m4cycles).
 
     fp = syncgen.target.measure("generated/paper4_coupled_error")
     print(fp.line())    # cortex-m4f (arm-none-eabi-gcc -O2): code 3576 B, data 0 B, step stack 352 B ...
+    syncgen.toolchain.target.step_timing("generated/paper4_coupled_error").instructions   # 11426
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import EnvironmentProblem
+from . import m4cycles, qemu_count
 from .cc import CompileError, PORTABLE, STRICT
 
 
@@ -138,11 +142,67 @@ def measure(build_dir: str | Path, target: Target = CORTEX_M4F, opt: str = "-O2"
                      undefined=tuple(sorted(line.split()[-1] for line in undefined.splitlines() if line.strip())))
 
 
+STEP_CALLS = 100          # calls of the step (and of the reference) counted per measurement
+
+
+def _step_functions(name: str, upper: str) -> tuple[str, str]:
+    """The driver's preamble and functions for `<name>_step`: a reference wrapper that calls a
+    function doing nothing with the step's six arguments, and the same wrapper calling the step."""
+    preamble = f'#include "{name}.h"\ntypedef {name}_real real_t;\n#define SG_T_N {upper}_N_AXES\n'
+    args = "const real_t *q, const real_t *dq, const real_t *ref, const real_t *dref, real_t *tau"
+    functions = (f"static {name}_state sg_t_st;\nstatic void sg_t_setup(void) {{ {name}_init(&sg_t_st); }}\n"
+                 f"static int sg_t_ref({args}) {{ return sg_t_nothing6(&sg_t_st, q, dq, ref, dref, tau); }}\n"
+                 f"static int sg_t_step({args}) {{ return {name}_step(&sg_t_st, q, dq, ref, dref, tau); }}\n")
+    return preamble, functions
+
+
+@dataclass(frozen=True)
+class StepTiming:
+    """One call of `<name>_step` on a Cortex-M4F, the mean over STEP_CALLS steps from a fresh state."""
+    instructions: float           # counted under QEMU: exact, repeatable
+    cycles: float                 # m4cycles' estimate (TRM timings, zero wait states): not a measurement
+
+
+def step_timing(build_dir: str | Path, target: Target = CORTEX_M4F, opt: str = "-O2") -> StepTiming:
+    """Instructions per call of `<name>_step` on a Cortex-M4F (the footprint's flags), counted by
+    running it STEP_CALLS times from a fresh `<name>_init` under QEMU (qemu_count): the mean over
+    those steps of the driver's input sequence, including the library functions the step calls;
+    and the cycles m4cycles estimates for the same executed instructions."""
+    build_dir = Path(build_dir)
+    name = json.loads((build_dir / "manifest.json").read_text())["name"]
+    preamble, functions = _step_functions(name, name.upper())
+    plan = [("sg_t_ref", STEP_CALLS), ("sg_t_step", STEP_CALLS)]
+    with tempfile.TemporaryDirectory(prefix="syncgen-steptime-") as tmp:
+        elf = qemu_count.build_elf(qemu_count.driver_source(preamble, functions, plan),
+                                   [build_dir / f"{name}.c"],
+                                   [*target.flags, "-std=c99", opt, *PORTABLE, f"-I{build_dir}"], Path(tmp) / "t.elf")
+        blocks: list = []
+        counts = qemu_count.run_plan(elf, len(plan) + 1, blocks=blocks)
+        code = m4cycles.disassembly(elf)
+        cycles = ((m4cycles.estimate(elf, blocks[1], code) - m4cycles.estimate(elf, blocks[0], code)) / STEP_CALLS
+                  + m4cycles.function_cycles(elf, "sg_t_nothing6"))
+        return StepTiming(qemu_count.per_call(elf, counts, 1, 0, STEP_CALLS, "sg_t_nothing6"), cycles)
+
+
+def _timing_text(build_dir: str | Path, target: Target) -> str:
+    """A second line, 'cortex-m4f step: N instructions ...', when QEMU can run the target; ''
+    otherwise (silent, as the footprint is without the cross compiler)."""
+    if target is not CORTEX_M4F or not qemu_count.available():
+        return ""
+    try:
+        t = step_timing(build_dir, target)
+    except (CompileError, EnvironmentProblem, OSError, ValueError, subprocess.SubprocessError) as exc:
+        return f"\n{target.name} step: instructions not measured ({str(exc).splitlines()[0]})"
+    return (f"\n{target.name} step: {t.instructions:.0f} instructions (counted under QEMU mps2-an386, mean of "
+            f"{STEP_CALLS} steps from init), about {t.cycles:.0f} cycles (Cortex-M4 TRM timings, zero wait states)")
+
+
 def summary(build_dir: str | Path, target: Target = CORTEX_M4F) -> str | None:
-    """The footprint as one line for `syncgen build`; None when the target's tools are absent."""
+    """The footprint as one line for `syncgen build`, and the step's instruction count on a second
+    line when QEMU is installed; None when the target's tools are absent."""
     if not available(target):
         return None
     try:
-        return measure(build_dir, target).line()
+        return measure(build_dir, target).line() + _timing_text(build_dir, target)
     except (CompileError, EnvironmentProblem, ValueError) as exc:
         return f"{target.name}: not measured ({str(exc).splitlines()[0]})"
