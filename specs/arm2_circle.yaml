@@ -12,6 +12,7 @@ coupling: {mode: task}
 task:
   h: ["l1*cos(q1) + l2*cos(q1 + q2)", "l1*sin(q1) + l2*sin(q1 + q2)"]
   constants: {l1: 0.3, l2: 0.25}
+  coordinates: [{name: x, unit: m}, {name: y, unit: m}]      # the end effector
   domain: {q1: [-1.5, 1.5], q2: [0.2, 2.8]}     # elbow bent: J(q) regular (det J = l1 l2 sin q2)
 control:
   C: [60, 60]

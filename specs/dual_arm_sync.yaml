@@ -18,6 +18,7 @@ task:
   h: ["l1*cos(a1) + l2*cos(a1 + a2)", "l1*sin(a1) + l2*sin(a1 + a2)",
       "base + l1*cos(b1) + l2*cos(b1 + b2)", "l1*sin(b1) + l2*sin(b1 + b2)"]
   constants: {l1: 0.3, l2: 0.25, base: 0.5}
+  coordinates: [{name: xa, unit: m}, {name: ya, unit: m}, {name: xb, unit: m}, {name: yb, unit: m}]   # the two hands
   domain: {a1: [-0.5, 1.5], a2: [0.2, 2.8], b1: [0.5, 3.0], b2: [0.2, 2.8]}   # both elbows up
 control:
   C: [30, 30, 120, 120]

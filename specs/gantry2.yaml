@@ -2,11 +2,11 @@ syncgen: 1
 name: gantry2
 description: >
   A gantry: two linear motors drive one beam. Coupled error with H2 keeps the beam square
-  (e1 - e2 -> 0) while both ends track. Units: m, m/s, N, kg (the equations are the same).
+  (e1 - e2 -> 0) while both ends track. Linear axes: m, m/s, N, kg.
 sample_time: 1.0e-4                           # 10 kHz
 axes:
-  - {name: left, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N
-  - {name: right, inertia: 12.0, torque_limit: 800}
+  - {name: left, motion: linear, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N
+  - {name: right, motion: linear, inertia: 12.0, torque_limit: 800}
 disturbance_observer: {gain: 800}
 coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
 control:

@@ -5,12 +5,13 @@ description: >
   T_h = [[0.5, 0.5], [1, -1]]; the skew loop is four times stiffer than the position loop.
 sample_time: 1.0e-4
 axes:
-  - {name: left, inertia: 12.0, torque_limit: 800}
-  - {name: right, inertia: 12.0, torque_limit: 800}
+  - {name: left, motion: linear, inertia: 12.0, torque_limit: 800}     # kg, N
+  - {name: right, motion: linear, inertia: 12.0, torque_limit: 800}
 disturbance_observer: {gain: 800}
 coupling: {mode: task}
 task:
   matrix: [[0.5, 0.5], [1, -1]]
+  coordinates: [{name: position, unit: m}, {name: skew, unit: m}]   # skew: left - right
 control:
   C: [20, 80]                                    # position, skew
   law: {type: linear, K: 15}

@@ -7,6 +7,7 @@ Exit status: 0 all good; 1 a check failed (verify, build --check); 2 the spec ca
 from __future__ import annotations
 
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -18,6 +19,21 @@ from .spec.loader import load
 from .toolchain.cc import CompileError
 from .toolchain.target import summary as target_summary
 from .version import __version__
+
+
+def _finite(value):
+    """`value` with every non-finite float as None: JSON has no NaN or infinity (a diverged run has them)."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _json(value) -> str:
+    return json.dumps(_finite(value), indent=2, allow_nan=False)
 
 
 def _fail(exc: SyncgenError, as_json: bool) -> None:
@@ -85,16 +101,23 @@ def build(spec: Path, out_dir: Path, check: bool, fmu: bool) -> None:
 @click.option("--sweep", default=0, type=click.IntRange(min=0), metavar="N",
               help="Also run N Monte Carlo simulations over the spec's simulation.uncertainty ranges.")
 @click.option("--seed", type=click.IntRange(min=0), help="Seed of the sweep (default: the spec's).")
-def verify(spec: Path, as_json: bool, sweep: int, seed: int | None) -> None:
+@click.option("--scheduler", metavar="ADDRESS",
+              help="Run the sweep (and the gain map) on this Dask cluster: a scheduler address "
+                   "(tcp://host:8786) or a scheduler file.")
+@click.option("--plot", "plot_dir", type=click.Path(path_type=Path),
+              help="Write the pass/fail map over the spec's sweep.map gains (PNG) into this folder.")
+def verify(spec: Path, as_json: bool, sweep: int, seed: int | None, scheduler: str | None,
+           plot_dir: Path | None) -> None:
     """Check SPEC's design: conditioning, stability certificate, compiled C, C vs CasADi,
     simulation against acceptance, fault tolerance, robustness."""
     s = _run(as_json, lambda: load(spec))
+    options = {"sweep": sweep, "seed": seed, "scheduler": scheduler, "plot_dir": plot_dir}
     if sweep and not as_json:
         with click.progressbar(length=sweep, label="sweep", file=sys.stderr) as bar:
-            report = _run(as_json, lambda: api.verify(s, sweep=sweep, seed=seed, progress=bar.update))
+            report = _run(as_json, lambda: api.verify(s, progress=bar.update, **options))
     else:
-        report = _run(as_json, lambda: api.verify(s, sweep=sweep, seed=seed))
-    click.echo(json.dumps(report.as_dict(), indent=2) if as_json else report.text())
+        report = _run(as_json, lambda: api.verify(s, **options))
+    click.echo(_json(report.as_dict()) if as_json else report.text())
     sys.exit(0 if report.passed else 1)
 
 
@@ -118,7 +141,7 @@ def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | 
     if csv_path:
         written.append(_run(as_json, lambda: sim.write_csv(result, csv_path)))
     if as_json:
-        click.echo(json.dumps(result.metrics.as_dict(), indent=2))
+        click.echo(_json(result.metrics.as_dict()))
         return
     click.echo(sim.report_text(s, result))
     for path in written:

@@ -40,8 +40,8 @@ def write_build(files: dict[str, bytes], folder: Path) -> Path:
 
 SAME_MEANING = {
     "comment": lambda t: "# reviewed 2026-12-16 by QA\n" + t.replace("# 10 kHz", "# ten kilohertz"),
-    "layout": lambda t: t.replace("  - {name: left, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N",
-                                  "  - name: left\n    inertia: 12\n    torque_limit: 800.0"),
+    "layout": lambda t: t.replace("  - {name: left, motion: linear, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N",
+                                  "  - name: left\n    motion: linear\n    inertia: 12\n    torque_limit: 800.0"),
     "number_spelling": lambda t: t.replace("sample_time: 1.0e-4", "sample_time: 0.0001"),
     "description": lambda t: t.replace("A gantry: two linear motors", "A gantry, two linear motors"),
 }
@@ -223,7 +223,8 @@ def test_rotary_axes_are_documented_in_rad_and_n_m():
 
 def test_mixed_axes_are_documented_per_axis():
     spec = syncgen.load_spec(GANTRY)
-    spec = dataclasses.replace(spec, axes=(dataclasses.replace(spec.axes[0], motion="linear"), spec.axes[1]))
+    spec = dataclasses.replace(spec, axes=(dataclasses.replace(spec.axes[0], motion="linear"),
+                                           dataclasses.replace(spec.axes[1], motion="rotary")))
     header = _header(spec)
     assert "left (linear): m, m/s, N" in header and "right (rotary): rad, rad/s, N m" in header
 

@@ -194,9 +194,10 @@ def test_linear_axes_declare_metres_and_newtons(rig):
 
 def test_task_modes_name_the_reference_after_the_task_coordinates(tmp_path):
     spec = syncgen.load_spec(ROOT / "specs" / "gantry2_task.yaml")
+    model = syncgen.spec.model
+    spec = dataclasses.replace(spec, task=dataclasses.replace(spec.task, coordinates=()))    # unnamed
     d = syncgen.design(spec)
     files = render(d)
-    model = syncgen.spec.model
     plain = read_model_description(io.BytesIO(fmu_mod.zip_bytes(fmu_mod.fmu_files(d, files))))
     assert [v.name for v in plain.modelVariables if v.name.startswith("ref.")] == [f"ref.h{k + 1}" for k in range(spec.n)]
     coords = (model.TaskCoordinate("x", "m"), model.TaskCoordinate("tilt", "mrad"))[:spec.n]

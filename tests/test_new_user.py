@@ -202,7 +202,7 @@ def test_plain_task_cli_json_sync_error_is_null():
     r = run("simulate", GANTRY_TASK, "--json")
     assert r.returncode == 0, r.stderr
     m = json.loads(r.stdout)
-    assert m["sync_error"] is None and [c["name"] for c in m["task_coordinates"]] == ["h1", "h2"]
+    assert m["sync_error"] is None and [c["name"] for c in m["task_coordinates"]] == ["position", "skew"]
 
 
 def test_unnamed_task_coordinates_are_h1_h2():

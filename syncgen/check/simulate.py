@@ -145,6 +145,12 @@ def check_outputs(csv_path: Path | None = None, plot_dir: Path | None = None) ->
         csv_path, parent = Path(csv_path), Path(csv_path).absolute().parent
         if csv_path.is_dir():
             raise _cannot("the trace (--csv) to", csv_path, "it is a folder")
+        if os.path.lexists(csv_path) and not csv_path.is_symlink() and not csv_path.is_file():
+            raise _cannot("the trace (--csv) to", csv_path, "it exists and is not a regular file (a device or FIFO "
+                          "is never replaced)")
+        if csv_path.is_symlink():
+            raise _cannot("the trace (--csv) to", csv_path, "it is a symbolic link (the trace replaces a file "
+                          "whole and does not follow links)")
         if not parent.is_dir():
             above = _existing_ancestor(csv_path)
             raise _cannot("the trace (--csv) to", csv_path, f"{above} is not a folder" if os.path.lexists(above)

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..synthesis.law import COND_WARN, Design, design
 from ..emit import codegen
+from ..errors import escape
 from ..spec.model import Law, Mode, Spec
 from ..toolchain import ccontroller
 from ..toolchain.cc import CompileError, find_cc
@@ -69,7 +70,7 @@ class Report:
                         f"{'  [' + c.path + ']' if c.path else ''}{'  ' + c.detail if c.detail else ''}")
         verdict = "all checks passed" if self.passed else \
             f"{sum(not c.passed for c in self.checks)} of {len(self.checks)} checks FAILED"
-        return "\n".join([f"syncgen verify {self.spec}"] + rows + [f"{verdict} ({self.elapsed:.1f} s)"])
+        return "\n".join([f"syncgen verify {escape(self.spec, 200)}"] + rows + [f"{verdict} ({self.elapsed:.1f} s)"])
 
 
 def _static(d: Design) -> list[Check]:
@@ -319,20 +320,51 @@ def _sync_acceptance(spec: Spec, m, limit: float) -> list[Check]:
             for j, name, unit, v in zip(sync.indices, sync.names, sync.units, m.sync_components)]
 
 
-def _sweep_checks(d: Design, exe: Path, runs: int, seed: int | None, progress) -> list[Check]:
-    if not d.spec.simulation.uncertainty.ranges:
+def _sweep_checks(d: Design, exe: Path, runs: int, seed: int | None, progress, scheduler: str | None,
+                  cc: str | None) -> list[Check]:
+    if not d.spec.simulation.uncertainty.ranges and d.spec.sweep is None:
         return [Check("robustness.sweep", "no ranges", "info", True, "simulation.uncertainty",
                       "the spec declares no uncertainty ranges: every run would be the nominal plant")]
-    r = _sweep.sweep(d, exe, runs, seed=seed, progress=progress)
-    worst = "; ".join(f"{k} {v:.3g}" for k, v in r.worst_figures.items() if v is not None)
-    return [Check("robustness.pass_rate", r.pass_rate, "== 1", r.passed == r.runs, "simulation.uncertainty",
+    r = _sweep.sweep(d, exe, runs, seed=seed, progress=progress, scheduler=scheduler, cc=cc)
+    worst = "; ".join(f"{k} {v:.3g}" if not isinstance(v, str) else f"{k}: {v}"
+                      for k, v in r.worst_figures.items() if v is not None)
+    gains = "".join(f"\n{k}: x{f:.4g}" for k, f in (r.worst_gains or {}).items())
+    path = "simulation.uncertainty" + (", sweep.gains" if d.spec.sweep is not None else "")
+    return [Check("robustness.pass_rate", r.pass_rate, "== 1", r.passed == r.runs, path,
                   f"{r.passed} of {r.runs} runs meet acceptance (seed {r.seed}); worst run at {r.worst_score:.3g} x "
-                  f"its limit ({worst}); replay it with:\n{_sweep.plant_yaml(d, r.worst_plant)}")]
+                  f"its limit ({worst}); replay it with:\n{_sweep.plant_yaml(d, r.worst_plant)}"
+                  + (f"\nand the gains (factors on the spec's):{gains}" if gains else ""))]
 
 
-def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None) -> Report:
-    """Run every check on `spec`. Raises SpecError for an invalid spec, EnvironmentProblem without a compiler."""
+def _map_checks(d: Design, plot_dir: Path, scheduler: str | None, cc: str | None) -> list[Check]:
+    """`verify --plot DIR`: the pass/fail map over the two gains of sweep.map, as DIR/<name>_gain_map.png."""
+    if d.spec.sweep is None or d.spec.sweep.map is None:
+        return [Check("robustness.gain_map", "no map", "info", True, "sweep.map",
+                      "the spec declares no sweep.map: no gain map to draw")]
+    from .sweepgain import gain_map
+    from .sweepmap import write_map
+    m = gain_map(d, scheduler=scheduler, cc=cc)
+    written = write_map(d.spec, m, plot_dir)
+    ranges = []
+    for along, key, other in (("x", m.x, m.y), ("y", m.y, m.x)):
+        at, lo, hi = m.pass_range(along)
+        ranges.append(f"{key} passes from x{lo:.3g} to x{hi:.3g}" if lo is not None else f"no {key} passes")
+        ranges[-1] += f" (at {other} x{at:.3g})"
+    share = float(m.passed.mean())
+    return [Check("robustness.gain_map", share, "info", True, "sweep.map",
+                  f"{int(m.passed.sum())} of {m.passed.size} design points pass; nearest the nominal design, "
+                  f"{'; '.join(ranges)}; wrote {written}")]
+
+
+def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None = None, progress=None,
+           scheduler: str | None = None, plot_dir: Path | None = None) -> Report:
+    """Run every check on `spec`. Raises SpecError for an invalid spec, EnvironmentProblem without a compiler
+    (or an unwritable `plot_dir`, or a Dask `scheduler` that cannot be reached). `scheduler`: run the sweep
+    (and the gain map) on that Dask cluster; `plot_dir`: write the gain map of `sweep.map` there."""
     t0 = time.perf_counter()
+    if plot_dir is not None:
+        from .simulate import check_outputs
+        check_outputs(plot_dir=plot_dir)          # before the work, not after it
     d = design(spec)
     checks = _static(d) + _certificate(d)
     cc = cc or find_cc()
@@ -349,5 +381,7 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None =
         checks += _simulated(d, run_sim(d, exe))
         checks += _fault_tolerance(d, exe)
         if sweep:
-            checks += _sweep_checks(d, exe, sweep, seed, progress)
+            checks += _sweep_checks(d, exe, sweep, seed, progress, scheduler, cc)
+        if plot_dir is not None:
+            checks += _map_checks(d, Path(plot_dir), scheduler, cc)
     return Report(spec.source, tuple(checks), time.perf_counter() - t0)

@@ -2,7 +2,9 @@
 
 The generated C, make and CMake files name the spec only by this identity: the sha256 of the
 validated, normalized `Spec` written as canonical JSON, without where it came from (`source`,
-`sha256`, `lines`) and without `description` (free text that changes nothing syncgen generates). A
+`sha256`, `lines`), without `description` (free text that changes nothing syncgen generates) and
+without the validation scenario (`simulation`, `acceptance`, `sweep`: the controller is the same
+whatever it is tested against; the simulation's own constants are in `<name>_sim.c`). A
 comment, a reformatting, a renamed or moved file, `1e-4` written `0.0001`: the same meaning, the
 same bytes. The file's name and the sha256 of its bytes are provenance, kept in manifest.json only
 (nothing copied from the environment reaches a file that a compiler, make or cmake reads).
@@ -18,7 +20,9 @@ import math
 
 from ..spec.model import Spec
 
-NOT_MEANING = ("source", "sha256", "lines", "description")
+# provenance and free text, and the validation scenario (simulation, acceptance, sweep): none of them
+# changes the controller, so none of them may change its identity (firmware change control)
+NOT_MEANING = ("source", "sha256", "lines", "description", "simulation", "acceptance", "sweep")
 
 
 def _plain(value):

@@ -28,7 +28,11 @@ MANIFEST = "manifest.json"
 
 
 def stale_files(files: dict[str, bytes], target: Path) -> list[str]:
-    """Names of the files that differ from, are missing from, or are extra in `target`."""
+    """Names of the files that differ from, are missing from, or are extra in `target`. A location a
+    build would refuse (a file, a link, a folder that is not a syncgen build or holds files of the
+    user's) raises EnvironmentProblem here too, so `build --check` answers as `build` would."""
+    _check_out_dir(target.parent)
+    _check_target(target)
     out = []
     for fname, data in sorted(files.items()):
         path = target / fname

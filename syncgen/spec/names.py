@@ -36,7 +36,8 @@ arm_sve arm_cmse arm_const_structs arm_common_tables dsp cmsis cmsis_os cmsis_os
 cmsis_armclang cmsis_iccarm cmsis_compiler cmsis_version freertos freertosconfig task queue semphr
 timers list portable portmacro croutine event_groups stream_buffer message_buffer projdefs
 mpu_wrappers stack_macros atomic zephyr kernel device main system_init startup stdio_ext
-""".split())
+fmi2functions fmi2functiontypes fmi2typesplatform fmi3functions fmi3functiontypes fmi3platformtypes
+""".split())   # (the FMI headers go beside the controller in an FMU's sources/)
 
 # family prefixes: any name that starts with one of these (e.g. cmsis_driver, core_cm4, stm32f4xx_hal)
 HEADER_PREFIXES = ("cmsis_", "core_cm", "core_sc", "core_armv8", "stm32", "system_stm32", "nrf", "esp_",
