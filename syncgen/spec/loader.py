@@ -169,6 +169,7 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     task = None
     if coupling.mode in TASK_MODES:
         task = read_task(ctx, top.required("task"), axes)
+        _check_difference_units(ctx, coupling, task)
     elif top.has("task"):
         raise ctx.error("task", f"applies only to the task modes, not to mode {coupling.mode.value!r}")
 
@@ -275,3 +276,19 @@ def _read_loop(ctx: Ctx, value, path: str, n: int, defaults: Loop | None, allow_
     law = pick("law", lambda v: _read_law(ctx, v, f"{path}.law", n))
     gain = pick("observer_gain", lambda v: vector(ctx, v, f"{path}.observer_gain", n, gt=0, param=True))
     return Loop(C, law, gain)
+
+
+def _check_difference_units(ctx: Ctx, coupling: Coupling, task: Task) -> None:
+    """A sync component (a row of T with entries of both signs) is a difference of task coordinates:
+    they must share a unit, or its synchronization error would subtract metres from radians."""
+    if coupling.matrix is None or not task.coordinates:
+        return
+    for j, row in enumerate(coupling.matrix):
+        if not (any(v > 0 for v in row) and any(v < 0 for v in row)):
+            continue
+        units = {task.coordinates[k].unit for k, v in enumerate(row) if v != 0}
+        if len(units) > 1:
+            names = ", ".join(f"{task.coordinates[k].name} [{task.coordinates[k].unit or '-'}]"
+                              for k, v in enumerate(row) if v != 0)
+            raise ctx.error("task.coordinates", f"row {j} of coupling.matrix is a difference of {names}: "
+                            "task coordinates of different units; synchronize only coordinates of one unit")
