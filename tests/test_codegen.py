@@ -100,7 +100,7 @@ def test_a_computed_constant_beyond_float_is_a_spec_error():
     float's range: refused at design time naming `real`, never `inf.0f` in the C."""
     text = """syncgen: 1
 name: fext
-sample_time: 1.0e-12
+sample_time: 1.0e-7
 real: float
 axes:
   - {name: a, inertia: 1.0e12}

@@ -38,6 +38,7 @@ __all__ = ["FORMAT_VERSION", "MAX_AXES", "load", "loads", "named_matrix", "schem
            "StepDisturbance", "Task", "Uncertainty"]
 
 FORMAT_VERSION = 1
+MIN_SAMPLE_TIME = 1.0e-7      # s: 10 MHz, so <NAME>_SAMPLE_TIME_NS is never 0
 MAX_AXES = 256
 
 
@@ -156,6 +157,9 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         raise ctx.error("description", "must be at most 4000 characters")
     sample_time = number(ctx, top.required("sample_time"), "sample_time", gt=0, le=1.0, param=True,
                          hint=prefix_hint("seconds", 1e-12, 1.0, ((1e-6, "u"), (1e-3, "m"), (1e-9, "n")), ratio=1.0))
+    if sample_time < MIN_SAMPLE_TIME:
+        raise ctx.error("sample_time", f"must be >= {MIN_SAMPLE_TIME:g} s (a 10 MHz loop; no motion controller "
+                        f"samples faster, and the period macros count whole nanoseconds), got {sample_time:g}")
     real = choice(ctx, top.get("real", "double"), "real", ("double", "float"))
 
     axes = _read_axes(ctx, top.required("axes"))
