@@ -53,6 +53,7 @@ def main() -> int:
 
     import syncgen
     from syncgen.check import sweep as sweep_mod
+    from syncgen.check import sweepdask
     from syncgen.check.simulate import compile_sim
     from syncgen.spec.loader import load
 
@@ -77,7 +78,7 @@ def main() -> int:
     print(f"dask / local wall time: {remote.elapsed / local.elapsed:.3f} (target <= 1.2)")
     print(f"engine overhead (dask): {1e3 * remote.overhead / remote.runs:.2f} ms per run, "
           f"{100 * remote.overhead / remote.elapsed:.2f}% of the sweep (target < 5%)")
-    print(f"batch size: {remote.batch} runs per task = ceil({remote.runs} runs / (4 tasks x {remote.threads} "
+    print(f"batch size: {remote.batch} runs per task = ceil({remote.runs} runs / ({sweepdask.TASKS_PER_THREAD} tasks x {remote.threads} "
           f"worker threads)); one run takes {1e3 * remote.busy / remote.runs:.1f} ms, a bare Dask task "
           f"{1e3 * per_task:.2f} ms: {100 * per_task / (remote.batch * remote.busy / remote.runs):.3f}% of a batch")
     print(f"local cluster start-up (would add to every local sweep): {startup:.2f} s")

@@ -52,7 +52,7 @@ def test_dask_gives_the_local_results_for_a_seed(cluster, compiled):
     _same(local, remote)
     assert sum(steps) == 12 and len(steps) == 12 // remote.batch          # the bar moves a batch at a time
     assert remote.backend.startswith("dask tcp://127.0.0.1") and "workers: 2" in remote.backend
-    assert remote.batch == sweepdask.batch_size(12, 2) == 2 and remote.threads == 2
+    assert remote.batch == sweepdask.batch_size(12, 2) == 1 and remote.threads == 2
     assert local.backend.startswith("local") and local.batch == 1
     assert remote.busy > 0 and len({f['steady_state_error'] for f in local.figures}) > 6
     other = sweep_mod.sweep(d, exe, 12, seed=4, scheduler=cluster.scheduler_address)
@@ -83,9 +83,9 @@ def test_design_points_compiled_on_the_workers_match_local(cluster):
     assert all(set(g) == {"control.law.K", "control.C"} for g in remote.gains)
 
 
-def test_batch_size_keeps_four_tasks_per_worker_thread():
-    assert sweepdask.batch_size(200, 2) == 25 and sweepdask.batch_size(3, 8) == 1
-    assert sweepdask.batch_size(201, 2) == 26 and sweepdask.batch_size(0, 2) == 1
+def test_batch_size_keeps_sixteen_tasks_per_worker_thread():
+    assert sweepdask.batch_size(200, 2) == 7 and sweepdask.batch_size(3, 8) == 1
+    assert sweepdask.batch_size(1000, 2) == 32 and sweepdask.batch_size(0, 2) == 1
 
 
 @pytest.mark.parametrize("address, words", [

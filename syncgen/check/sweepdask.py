@@ -37,7 +37,7 @@ from ..errors import EnvironmentProblem
 from ..spec.model import Spec
 
 CONNECT_TIMEOUT = 10.0        # s: to reach the scheduler and to see a worker
-TASKS_PER_THREAD = 4
+TASKS_PER_THREAD = 16        # small batches: the last ones finish together (a task costs ~2.5 ms)
 RUN_TIMEOUT = 3600.0          # s per run (as run_sim's own bound): the sweep's bound is this per batch
 ADDRESS = re.compile(r"^[A-Za-z0-9_.\-\[\]]+:\d+$")   # host:port without a scheme
 
