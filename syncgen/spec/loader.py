@@ -150,7 +150,7 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     if reserved is not None:
         raise ctx.error("name", reserved)
     name = identifier(ctx, raw_name, "name")
-    description = top.optional("description", "")
+    description = top.get("description", "")
     if not isinstance(description, str):
         raise ctx.error("description", f"must be text, got {describe(description)}")
     if len(description) > 4000:
@@ -181,7 +181,7 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     control = _read_loop(ctx, control_map.value, "control", n, defaults=None, allow_sync=True)
     sync = None
     if coupling.mode is Mode.COUPLED_CONTROL:
-        sync = _read_loop(ctx, control_map.optional("sync", {}), "control.sync", n, defaults=control)
+        sync = _read_loop(ctx, control_map.get("sync", {}), "control.sync", n, defaults=control)
     elif control_map.has("sync"):
         raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
 
@@ -191,7 +191,7 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
-    acceptance = read_acceptance(ctx, top.optional("acceptance", {}), simulation, axes, task is not None, real,
+    acceptance = read_acceptance(ctx, top.get("acceptance", {}), simulation, axes, task is not None, real,
                                  synchronizes=coupling.mode is not Mode.TASK)
     spec = Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
@@ -239,7 +239,7 @@ def _read_coupling(ctx: Ctx, value, n: int) -> Coupling:
     formulation = None
     if mode is Mode.COUPLED_CONTROL:
         lam = number(ctx, m.required("lambda"), "coupling.lambda", gt=0, param=True)
-        formulation = choice(ctx, m.optional("formulation", "neutral_free"), "coupling.formulation",
+        formulation = choice(ctx, m.get("formulation", "neutral_free"), "coupling.formulation",
                               ("neutral_free", "paper"))
     return Coupling(mode, matrix, matrix_name, alpha, lam, formulation)
 

@@ -65,11 +65,6 @@ class Map:
         return self.value.get(key) is not None
 
     def get(self, key: str, default=None):
-        """The value, or `default` when the key is absent or null."""
-        value = self.value.get(key)
-        return default if value is None else value
-
-    def optional(self, key: str, default):
         """The value, or `default` when the key is absent or null (but not when it is 0, [] or '')."""
         value = self.value.get(key)
         return default if value is None else value

@@ -30,7 +30,7 @@ def read_task(ctx: Ctx, value, axes) -> Task:
     for i, name in enumerate(names):
         if name in TASK_FUNCTIONS:
             raise ctx.error(f"axes[{i}].name", f"{name!r} is a function of the task language; rename the axis")
-    constants = _read_constants(ctx, m.optional("constants", {}), names)
+    constants = _read_constants(ctx, m.get("constants", {}), names)
     h = matrix = None
     if m.has("h"):
         raw_h = m.required("h")
@@ -50,8 +50,8 @@ def read_task(ctx: Ctx, value, axes) -> Task:
         if isinstance(m.get("matrix"), str):
             raise ctx.error("task.matrix", "must be an explicit list of rows (h = matrix q)")
         matrix, _ = read_matrix(ctx, m.required("matrix"), "task.matrix", n)
-    domain = _read_domain(ctx, m.optional("domain", {}), names, h is not None)
-    coordinates = _read_coordinates(ctx, m.optional("coordinates", None), n)
+    domain = _read_domain(ctx, m.get("domain", {}), names, h is not None)
+    coordinates = _read_coordinates(ctx, m.get("coordinates", None), n)
     return Task(h, matrix, tuple(constants), tuple(domain), coordinates)
 
 
