@@ -69,13 +69,16 @@ class NumpyController:
             self.st_z[axis] = False
         self.en[axis] = 1.0 if enabled else 0.0
 
-    def step(self, q, dq, ref, dref):
-        """(status, tau) like `<name>_step`."""
+    def step(self, q, dq, ref, dref, dist=None):
+        """(status, tau) like `<name>_step`; `dist`, the sensors' observer's disturbance estimate, is the
+        compensation where the spec has no disturbance_observer."""
         if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq)) and np.all(np.isfinite(ref))
                 and np.all(np.isfinite(dref))):
             return 1, np.zeros(self.n)
         gaw = self.gda * dq
         tauhat = np.where(self.st_d, self.xd - gaw, 0.0) if self.has_dob else np.zeros(self.n)
+        if dist is not None:
+            tauhat = dist
         xid = tauhat + gaw
         e = q - ref
         de = dq - dref
@@ -156,13 +159,22 @@ def simulate(d: Design, steps: int, record_every: int) -> dict:
     ctl, plant = NumpyController(d), NumpyPlant(d)
     ref_value = np.array(sim.reference.value)
     freq = sim.reference.frequency
-    counts = float(sim.sensors.encoder_counts_per_rad or 0.0)
-    vf = -math.expm1(-sim.sensors.bandwidth * ts) if sim.sensors.velocity == "filtered_difference" else 0.0
+    sensors = spec.sensors
+    if sensors is not None and sensors.estimator == "pll":
+        raise NotImplementedError("the numpy baseline implements the difference and observer estimators")
+    counts = np.array(sensors.counts_per_unit) if sensors is not None else None
+    vf = -np.expm1(-np.array(sensors.bandwidth) * ts) if sensors is not None else None
+    observer = sensors is not None and sensors.estimator == "observer"
+    if observer:                 # the current-form observer of (q, w, d), deviation form (estimator.py)
+        M = np.array(d.gains["observer"])
+        a = np.array([ax.inertia for ax in spec.axes])
+        p_dev, w_hat, d_hat, u_prev = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        compensates = not spec.dob_gain
     events = sorted((max(0, math.ceil(ev.at / ts - 1e-9)), ev.axis, ev.tracking == "restored")
                     for ev in sim.events)
 
     def measure(q):
-        return np.floor(q * counts + 0.5) / counts if counts > 0.0 else q
+        return np.floor(q * counts + 0.5) / counts if counts is not None else q
 
     q, w = np.zeros(n), np.zeros(n)
     vel = np.zeros(n)
@@ -181,12 +193,22 @@ def simulate(d: Design, steps: int, record_every: int) -> dict:
             dr = ref_value * (2 * math.pi) * freq * math.cos(2 * math.pi * freq * t)
         else:
             r, dr = ref_value, np.zeros(n)
-        if vf > 0.0:
+        dist, q_in = None, qm
+        if observer:
+            dy = qm - qm_prev if k > 0 else np.zeros(n)
+            acc = (u_prev - d_hat) / a
+            nu = dy - (p_dev + ts * w_hat + 0.5 * ts * ts * acc)
+            p_new, w_new, d_new = (M[:, 0] - 1.0) * nu, w_hat + ts * acc + M[:, 1] * nu, d_hat + M[:, 2] * nu
+            q_in, vel = qm + p_new, w_new
+            dist = d_new if compensates else None
+        elif vf is not None:
             vel = vel + vf * (((qm - qm_prev) / ts if k > 0 else 0.0) - vel)
         else:
             vel = w
         qm_prev = qm
-        status, tau = ctl.step(qm, vel, r, dr)
+        status, tau = ctl.step(q_in, vel, r, dr, dist)
+        if observer and status == 0:
+            p_dev, w_hat, d_hat, u_prev = p_new, w_new, d_new, tau
         rejected += status != 0
         max_tau = np.maximum(max_tau, np.abs(tau))
         if k % record_every == 0:

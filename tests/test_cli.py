@@ -60,14 +60,17 @@ def test_simulate_with_event_reports_peak_error():
 
 def test_invalid_spec_exit_2_plain_and_json(tmp_path):
     bad = tmp_path / "bad.yaml"
-    bad.write_text(SPEC.read_text().replace("inertia: 1.0e-3}", "inertia: -1}", 1))
+    text = SPEC.read_text()
+    assert "inertia: 1.0e-3," in text
+    bad.write_text(text.replace("inertia: 1.0e-3,", "inertia: -1,", 1))
+    line = 1 + text.splitlines().index(next(ln for ln in text.splitlines() if "inertia: 1.0e-3," in ln))
     r = run("build", bad, "-o", tmp_path / "out")
     assert r.returncode == 2 and "axes[0].inertia: must be > 0, got -1" in r.stderr
     assert "Traceback" not in r.stderr and not (tmp_path / "out").exists()
     r = run("simulate", bad, "--json")
     assert r.returncode == 2
     err = json.loads(r.stdout)
-    assert err["path"] == "axes[0].inertia" and err["line"] == 7
+    assert err["path"] == "axes[0].inertia" and err["line"] == line
 
 
 def test_no_compiler_is_exit_3():

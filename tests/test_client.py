@@ -259,3 +259,114 @@ def test_client(stem, cc, builds, tmp_path):
 
     assert proc.returncode == 0 and r["failures"] == 0, r["failed"]
     assert math.isfinite(r["sync_error"])
+
+
+# ----------------------------------------------------------------------------- encoder counts
+# tests/client/counts_client.c drives <name>_step_counts from an encoder model of its own (16-bit
+# counters that wrap, a non-zero start value, the spec's direction, homing with set_position) on its
+# own plant, against the spec's controller and its twin with 32-bit counters (the same spec but for
+# counter_bits and name, derived here with PyYAML). Promises: steady-state error within 2 counts on
+# every axis (true position, over the last WINDOW s), |tau| <= torque_limit, the position estimate
+# (the state's `position`) within 1 count of the true position at the end, the 16-bit and 32-bit runs
+# bit-identical, a non-finite ref or dref rejected with status 1, zero torque and a byte-identical state.
+COUNTS_CLIENT_C = CLIENT_DIR / "counts_client.c"
+COUNTS_STEM = "client_counts"
+COUNTS_MOVE = [35.0, 30.0, -28.0, 40.0]      # rad from the start: 2 to 7 times each 16-bit counter's range
+COUNTS_RUN = {"duration": 2.5, "move_time": 0.8, "window": 0.5}
+SSE_COUNTS, POSITION_COUNTS = 2.0, 1.0
+
+
+def sensor_figures(spec):
+    """(counts per unit, direction, counter bits) per axis, from the spec's sensors section."""
+    n = len(spec["axes"])
+    sn = spec["sensors"]
+    if "counts_per_unit" in sn:
+        cpu = _vec(sn["counts_per_unit"], n)
+    else:
+        cpu = _vec(sn["counts_per_rev"], n) * _vec(sn.get("gear", 1.0), n) / (2 * math.pi)
+    return cpu, _vec(sn.get("direction", 1), n), _vec(sn.get("counter_bits", 32), n)
+
+
+def _cli_build(spec_path, out):
+    proc = subprocess.run([_syncgen(), "build", str(spec_path), "-o", str(out)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, f"syncgen build {spec_path.name} failed:\n{proc.stdout}\n{proc.stderr}"
+
+
+@pytest.fixture(scope="module")
+def counts_builds(tmp_path_factory):
+    """(build dir, name) of the spec's controller and of its 32-bit twin, and the spec."""
+    tmp = tmp_path_factory.mktemp("gen_counts")
+    spec = yaml.safe_load((SPEC_DIR / f"{COUNTS_STEM}.yaml").read_text())
+    assert spec["sensors"]["counter_bits"] == 16 and spec["sensors"]["estimator"]["type"] == "observer"
+    twin = dict(spec, name=spec["name"] + "32", sensors=dict(spec["sensors"], counter_bits=32))
+    twin_path = tmp / f"{twin['name']}.yaml"
+    twin_path.write_text(yaml.safe_dump(twin, sort_keys=False))
+    _cli_build(SPEC_DIR / f"{COUNTS_STEM}.yaml", tmp / "b16")
+    _cli_build(twin_path, tmp / "b32")
+    return (tmp / "b16" / spec["name"], spec["name"]), (tmp / "b32" / twin["name"], twin["name"]), spec
+
+
+@pytest.mark.parametrize("cc", COMPILERS)
+def test_counts_client(cc, counts_builds, tmp_path):
+    if shutil.which(cc) is None:
+        pytest.fail(f"{cc} is not installed: the client is compiled with gcc and clang")
+    (dir16, name16), (dir32, name32), spec = counts_builds
+    n = len(spec["axes"])
+    assert n == len(COUNTS_MOVE)
+    limits = [float(ax["torque_limit"]) for ax in spec["axes"]]
+    cpu, direction, bits = sensor_figures(spec)
+    assert -1 in direction and np.all(bits == 16)
+
+    exe = tmp_path / f"counts_client_{cc}"
+    cmd = [cc, *CFLAGS, "-I", str(dir16), "-I", str(dir32),
+           f'-DHDR="{name16}.h"', f"-DPFX={name16}", f"-DUPFX={name16.upper()}",
+           f'-DHDR32="{name32}.h"', f"-DPFX32={name32}", f"-DUPFX32={name32.upper()}",
+           str(COUNTS_CLIENT_C), str(dir16 / f"{name16}.c"), str(dir32 / f"{name32}.c"), "-lm", "-o", str(exe)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout}\n{proc.stderr}"
+    args = [f"inertia={_csv(ax['inertia'] for ax in spec['axes'])}", f"limit={_csv(limits)}", f"cpu={_csv(cpu)}",
+            f"dir={_csv(direction)}", f"move={_csv(COUNTS_MOVE)}", "bits=16",
+            f"sse_counts={SSE_COUNTS}", f"pos_counts={POSITION_COUNTS}", *(f"{k}={v}" for k, v in COUNTS_RUN.items())]
+    proc = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60)
+    assert proc.returncode in (0, 1), f"client crashed or misused (rc {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    lines = [ln for ln in proc.stdout.splitlines() if ln.startswith("{")]
+    assert lines, proc.stdout + proc.stderr
+    r = json.loads(lines[-1])
+    print(f"\n{COUNTS_STEM} [{cc}]: {json.dumps(r)}")
+
+    # the client used the spec's encoders, and its counters are uint32 and wrapped
+    assert r["n_axes"] == n and r["counts_bytes"] == 4, r
+    assert np.allclose(r["counts_per_unit"], cpu, rtol=1e-15) and r["direction"] == list(direction), r
+    assert min(r["wraps16"]) >= 2, f"16-bit counter wraps per axis {r['wraps16']}"
+    assert min(r["wraps32"]) >= 1, f"32-bit counter wraps per axis {r['wraps32']}"
+
+    # convergence on the client's plant, to within 2 counts of the true position
+    assert r["finite"] and r["bad_status"] == 0, r
+    sse = r["steady_state_error_counts"]
+    assert max(sse) <= SSE_COUNTS, f"steady-state error per axis {sse} counts (limit {SSE_COUNTS})"
+    assert max(r["settled_at"]) <= COUNTS_RUN["duration"] - COUNTS_RUN["window"], r["settled_at"]
+
+    # torque limit at every sample, and the scenario makes it bind
+    assert r["limit_violations"] == 0, f"{r['limit_violations']} samples above the limit; max {r['max_abs_tau']}"
+    for k in range(n):
+        assert r["max_abs_tau"][k] <= limits[k], (k, r["max_abs_tau"], limits)
+    assert r["saturated_samples"] > 0, "the move never reached a torque limit: the limit check proves nothing"
+
+    # the position estimate at the end, within a count of the true position
+    pe = r["final_position_error_counts"]
+    assert max(pe) <= POSITION_COUNTS, f"|position estimate - true position| per axis {pe} counts"
+
+    # 16-bit and 32-bit counters: the same trajectory, bit for bit
+    assert r["identical_16_32"], f"16-bit and 32-bit runs differ from sample {r['first_difference']}"
+    r32 = r["run32"]
+    assert r32["finite"] and r32["bad_status"] == 0 and r32["limit_violations"] == 0, r32
+    assert r32["steady_state_error_counts"] == sse and r32["final_position_error_counts"] == pe, r32
+
+    # non-finite ref / dref mid-move: status 1, zero torque, byte-identical state; ignored homing
+    cases = 2 * 3 * n + 1
+    assert r["nonfinite_cases"] == cases and r["nonfinite_status1"] == cases, r
+    assert r["nonfinite_failures"] == 0 and r["resume_identical"], r
+    assert r["homing_ignored_cases"] == 6 and r["homing_failures"] == 0, r
+
+    assert proc.returncode == 0 and r["failures"] == 0, r["failed"]

@@ -70,8 +70,12 @@ def test_integer_types_fit_a_32_bit_mcu(float_builds):
     for build_dir, name in committed + float_builds:
         for path in (build_dir / f"{name}.c", build_dir / f"{name}.h"):
             code = _code(path.read_text())
-            for word in ("long long", "int64", "size_t", "ptrdiff_t", "intmax"):
+            for word in ("long long", "size_t", "ptrdiff_t", "intmax"):
                 assert word not in code, f"{path.name}: {word}"
+            # one 64-bit integer is allowed: the travel count of a sensors build (two-word adds on a
+            # 32-bit core; a 32-bit count would overflow after 2^31 counts, 24000 motor turns on the rig)
+            for line in code.splitlines():
+                assert "int64" not in line or "travel" in line, f"{path.name}: {line.strip()}"
             assert not re.search(r"\b\d+[uU]?(LL|ll)\b", code)
             for value in re.findall(r"\b(0x[0-9a-fA-F]+)[uU]?[lL]*\b", code):
                 assert int(value, 16) < 2 ** 32, f"{path.name}: {value} needs more than 32 bits"

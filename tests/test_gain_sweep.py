@@ -91,12 +91,14 @@ def test_sweep_draws_the_gains_too():
 
 
 def test_with_gains_scales_every_axis_and_only_that_gain():
-    spec = loads(MAP)
-    point = with_gains(spec, {"control.C": 2.0, "coupling.alpha": 0.5, "disturbance_observer.gain": 3.0})
+    spec = loads(MAP.replace("\nsensors:", "\ndisturbance_observer: {gain: 2500}\nsensors:", 1))
+    point = with_gains(spec, {"control.C": 2.0, "coupling.alpha": 0.5, "disturbance_observer.gain": 3.0,
+                              "sensors.estimator.bandwidth": 1.5})
     assert point.control.C == (500, 200, 500, 660) and point.coupling.alpha == (0.4,) * 4
     assert point.dob_gain == (7500,) * 4 and point.control.law == spec.control.law
+    assert point.sensors.bandwidth == (300,) * 4 and point.sensors.estimator == spec.sensors.estimator
     assert set(gain_keys(spec)) == {"disturbance_observer.gain", "control.C", "control.law.K",
-                                    "control.observer_gain", "coupling.alpha"}
+                                    "control.observer_gain", "coupling.alpha", "sensors.estimator.bandwidth"}
 
 
 def test_coupled_control_has_its_sync_loop_and_lambda():

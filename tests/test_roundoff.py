@@ -118,17 +118,19 @@ def test_bound_holds_for_a_whole_design_in_float(name):
         text = text.replace("sample_time:", "real: float\nsample_time:", 1)
     d = syncgen.design(syncgen.spec.loads(text))
     rng = np.random.default_rng(2)
-    m, n, nx = 500, d.spec.n, d.n_states
-    args = [rng.normal(0, 10, (m, nx)), rng.integers(0, 2, (m, nx)).astype(float),
-            (rng.random((m, n)) < 0.85).astype(float)] + [rng.normal(0, s, (m, n)) for s in (2.0, 5.0, 2.0, 5.0)]
-    args = [a.astype(np.float32).astype(float) for a in args]
-    values, _ = roundoff.bounds(d.step, args, "float")
-    want = [np.array(v) for v in d.step.map(m)(*[a.T for a in args])]
-    for v, w in zip(values, want):                     # the bound's own evaluation is the design's
-        np.testing.assert_allclose(v, w.T, rtol=1e-12, atol=1e-12)
-    _check_bound(d.step, args)
-    _, bounds = roundoff.bounds(d.step, args, "float")
-    assert np.mean(np.isfinite(np.hstack(bounds))) > 0.99     # and a bound, not a shrug
+    m, n = 500, d.spec.n
+    # the law (<name>_step) and, with sensors, the count path (<name>_step_counts: y, dy in place of q, dq)
+    for fun, nx in [(d.step, d.n_law_states)] + ([(d.step_counts, d.n_states)] if d.step_counts else []):
+        args = [rng.normal(0, 10, (m, nx)), rng.integers(0, 2, (m, nx)).astype(float),
+                (rng.random((m, n)) < 0.85).astype(float)] + [rng.normal(0, s, (m, n)) for s in (2.0, 5.0, 2.0, 5.0)]
+        args = [a.astype(np.float32).astype(float) for a in args]
+        values, _ = roundoff.bounds(fun, args, "float")
+        want = [np.array(v) for v in fun.map(m)(*[a.T for a in args])]
+        for v, w in zip(values, want):                     # the bound's own evaluation is the design's
+            np.testing.assert_allclose(v, w.T, rtol=1e-12, atol=1e-12)
+        _check_bound(fun, args)
+        _, bounds = roundoff.bounds(fun, args, "float")
+        assert np.mean(np.isfinite(np.hstack(bounds))) > 0.99     # and a bound, not a shrug
 
 
 def _build(tmp_path, text, mutate=None):
@@ -149,15 +151,21 @@ def _one_literal_changed(old: str, new: str):
     return mutate
 
 
-PAPER = (ROOT / "specs" / "paper4_coupled_error.yaml").read_text()
+# a spec with the DOB and the literal gains (paper4_coupled_error now reads encoder counts)
+PAPER = (ROOT / "specs" / "paper4_sync.yaml").read_text()
 PAPER_FLOAT = PAPER.replace("sample_time:", "real: float\nsample_time:", 1)
+# encoder counts through the observer (<name>_step_counts): its equivalence checks must catch a wrong step too
+COUNTS = (ROOT / "specs" / "paper4_coupled_error.yaml").read_text()
+COUNTS_FLOAT = COUNTS.replace("sample_time:", "real: float\nsample_time:", 1)
 
 
 @pytest.mark.parametrize("text, old, new", [
     (PAPER, "250.0", "250.00000001"),            # double: C off by 4e-11 relative
     (PAPER_FLOAT, "250.0f", "250.001f"),         # float: C off by 4e-6 relative (66 ulps)
     (PAPER_FLOAT, "6.5f", "6.50001f"),           # float: K off by 1.5e-6 relative (21 ulps)
-], ids=["double_C", "float_C", "float_K"])
+    (COUNTS, "7.134794362258797e-05", "7.134794362258798e-05"),   # double: one count off by 1 ulp
+    (COUNTS_FLOAT, "0.9830454f", "0.9830464f"),   # float: the observer gain M1 - 1 off by 1e-6 relative
+], ids=["double_C", "float_C", "float_K", "double_count", "float_observer"])
 def test_equivalence_fails_a_step_that_is_slightly_wrong(tmp_path, text, old, new):
     (tmp_path / "good").mkdir()
     (tmp_path / "bad").mkdir()

@@ -12,10 +12,10 @@ axes:
 disturbance_observer: {{gain: 1500}}
 coupling: {{mode: coupled_error, matrix: hadamard, alpha: 0.8}}
 control: {{C: [60, 60], law: {{type: linear, K: 20}}, observer_gain: 1500}}
+sensors: {{counts_per_unit: 20861, estimator: {{type: difference, bandwidth: 3000}}}}
 simulation:
   duration: 3
   reference: {{type: constant, value: [1, 1]}}
-  sensors: {{encoder_counts_per_rad: 20861, velocity: filtered_difference, bandwidth: 3000}}
 """
 
 

@@ -24,11 +24,22 @@ def _sim(name, edit=lambda s: s):
 
 
 def test_paper_scenarios_converge():
-    for name in ("paper4_tracking", "paper4_sync", "paper4_coupled_error", "paper4_coupled_control"):
+    for name in ("paper4_tracking", "paper4_sync", "paper4_coupled_control"):     # ideal sensors
         m = _sim(name).metrics
         for a in m.axes:
             assert a.steady_state_error < 1e-6, (name, a)
         assert m.sync_error < 1e-6
+
+
+def test_the_rig_on_its_encoder_ends_within_one_count():
+    # paper4_coupled_error reads the rig's encoder (one count 2 pi / 88064 rad) through the observer
+    count = 2 * np.pi / (2048 * 43)
+    for name in ("paper4_coupled_error", "paper4_finite_time"):
+        r = _sim(name)
+        for a in r.metrics.axes:
+            assert a.steady_state_error <= count, (name, a)
+        limit = 0.05 * 1.2                              # ripple within 5% of the rig's 1.2 N m
+        assert max(r.summary["tau_ripple_pp"]) <= limit, (name, r.summary["tau_ripple_pp"])
 
 
 def test_coupled_control_keeps_every_axis_tracking_after_losing_axis_0():

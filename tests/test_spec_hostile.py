@@ -192,8 +192,8 @@ def _bases() -> dict[str, dict]:
     arm = copy.deepcopy(bases["arm2_circle"])        # the keys no example spec has
     arm["task"]["coordinates"] = [{"name": "x", "unit": "m"}, {"name": "y", "unit": "m"}]
     arm["axes"][0]["motion"] = "rotary"
-    arm["simulation"]["sensors"] = {"encoder_counts_per_rad": 1.0e5, "velocity": "filtered_difference",
-                                    "bandwidth": 3000}
+    arm["sensors"] = {"counts_per_rev": 4096, "gear": [10, 5], "counter_bits": [16, 32], "direction": [1, -1],
+                      "estimator": {"type": "pll", "bandwidth": [3000, 2000]}}
     arm["simulation"]["events"] = [{"at": 1.0, "axis": 0, "tracking": "lost"}]
     arm["simulation"]["plant"]["step_disturbance"] = {"at": 1, "torque": 0.1}
     bases["augmented"] = arm
@@ -203,6 +203,11 @@ def _bases() -> dict[str, dict]:
     cc["simulation"]["uncertainty"] = {k: [0.5, 1.5] for k in ("inertia_scale", "viscous", "coulomb",
                                                               "coupling_stiffness", "load", "step_torque")}
     cc["simulation"]["uncertainty"]["seed"] = 3
+    cc["sensors"] = {"counts_per_unit": 14016, "counter_bits": 16, "direction": -1,
+                     "estimator": {"type": "observer", "bandwidth": 4000}}
+    for axis in cc["axes"]:                # the ripple and saturation limits are fractions of it
+        axis["torque_limit"] = 5
+    cc["acceptance"].update(torque_ripple_max=0.2, saturation_max=0.05, velocity_error_max=0.5)
     bases["augmented_cc"] = cc
     cc["sweep"] = {"gains": {k: [0.5, 2] for k in ("control.C", "control.law.K", "control.observer_gain",
                                                    "control.sync.C", "control.sync.law.U",
@@ -265,9 +270,13 @@ def test_null_is_the_same_as_absent(parent, key):
 @pytest.mark.parametrize("text", ["real: ~", "real: null", "real:"])
 def test_reported_nulls_take_the_default(text):
     spec = loads(BASE.replace("sample_time:", f"{text}\nsample_time:").replace(
-        "duration: 1", "duration: ~\n  record_interval: ~\n  plant: {viscous: ~}\n  sensors: {velocity: ~}"))
+        "duration: 1", "duration: ~\n  record_interval: ~\n  plant: {viscous: ~}\n  sensors: ~").replace(
+        "simulation:", "sensors: {counts_per_rev: 2048, gear: ~, counts_per_unit: ~, counter_bits: ~, direction: ~,\n"
+        "          estimator: {type: difference, bandwidth: 2000}}\nsimulation:"))
     assert spec.real == "double" and spec.simulation.duration == 5.0
-    assert spec.simulation.plant.viscous == (0.0,) * 4 and spec.simulation.sensors.velocity == "exact"
+    assert spec.simulation.plant.viscous == (0.0,) * 4
+    assert spec.sensors.counter_bits == (32,) * 4 and spec.sensors.direction == (1,) * 4
+    assert spec.sensors.counts_per_unit == (2048 / (2 * math.pi),) * 4
     assert spec.simulation.record_interval == pytest.approx(1e-3)
 
 
@@ -287,9 +296,12 @@ def generated_numbers(spec) -> dict[str, float]:
     plant = sim.plant
     out = {"ts": ts, "steps": round(sim.duration / ts), "record_every": max(1, round(sim.record_interval / ts)),
            "spring": plant.coupling_stiffness, "frequency": sim.reference.frequency,
-           "counts": sim.sensors.encoder_counts_per_rad or 0.0,
-           "filter": -math.expm1(-sim.sensors.bandwidth * ts), "step_at": plant.step_disturbance.at
-           if plant.step_disturbance else -1.0}
+           "step_at": plant.step_disturbance.at if plant.step_disturbance else -1.0}
+    if spec.sensors is not None:          # the encoder's and the estimator's constants (estimator.py)
+        for k, (counts, bw) in enumerate(zip(spec.sensors.counts_per_unit, spec.sensors.bandwidth)):
+            out[f"counts[{k}]"], out[f"count[{k}]"] = counts, spec.sensors.count(k)
+            out[f"filter[{k}]"] = -math.expm1(-bw * ts)
+            out[f"pll_kp[{k}]"], out[f"pll_ki[{k}]"], out[f"ts_ki[{k}]"] = 2 * bw, bw * bw, ts * bw * bw
     for k, ax in enumerate(spec.axes):
         out[f"inertia[{k}]"] = ax.inertia * plant.inertia_scale[k]
         out[f"1/inertia[{k}]"] = 1.0 / (ax.inertia * plant.inertia_scale[k])
@@ -325,14 +337,20 @@ def _check_generated(spec):
     ("duration: 1.0e-6", "simulation.duration"),
     ("duration: 1\n  plant: {viscous: 1.0e-310}", "simulation.plant.viscous"),
     ("duration: 1\n  plant: {step_disturbance: {at: 1.0e-320, torque: 1}}", "simulation.plant.step_disturbance.at"),
-    ("duration: 1\n  sensors: {velocity: filtered_difference, bandwidth: 1.0e-300}", "simulation.sensors.bandwidth"),
-    ("duration: 1\n  sensors: {encoder_counts_per_rad: 1.0e+300}", "simulation.sensors.encoder_counts_per_rad"),
+    ("sensors: {counts_per_unit: 1000, estimator: {type: difference, bandwidth: 1.0e-300}}",
+     "sensors.estimator.bandwidth"),
+    ("sensors: {counts_per_unit: 1.0e+300, estimator: {type: pll, bandwidth: 100}}", "sensors.counts_per_unit"),
+    ("sensors: {counts_per_rev: 1.0e+10, gear: 1.0e+5, estimator: {type: pll, bandwidth: 100}}",
+     "sensors.counts_per_rev"),
+    ("sensors: {counts_per_rev: 1000, gear: 1.0e-320, estimator: {type: pll, bandwidth: 100}}", "sensors.gear"),
     ("reference: {type: constant, value: [1, 2, 3, 4]}", "simulation.reference.frequency"),
 ])
 def test_numbers_reaching_generated_files_are_checked(change, path):
     text = BASE.replace("acceptance: {settling_time_max: 1.5}", "")
     if change.startswith("reference"):
         text = text.replace(change, "reference: {type: sine, amplitude: 1, frequency: 1.0e-320}")
+    elif change.startswith("sensors"):
+        text = text.replace("simulation:", f"{change}\nsimulation:")
     else:
         text = text.replace("duration: 1", change)
     err = refused(text)

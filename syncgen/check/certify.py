@@ -50,13 +50,16 @@ class Certificate:
 
 def state_labels(d: Design) -> list[str]:
     labels = ["plant.q"] * d.spec.n + ["plant.w"] * d.spec.n
+    if d.step_counts is not None:
+        labels += ["sensor.last_position"] * d.spec.n
     for b in d.blocks:
-        labels += [f"observer.{b.name}"] * b.size
+        labels += [f"observer.{b.name}" if b.name not in ("estimator", "torque") else f"estimator.{b.name}"] * b.size
     return labels
 
 
 def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
-    """The linearized closed-loop state matrix, state (q, w, x)."""
+    """The linearized closed-loop state matrix, state (q, w, x); with sensors (q, w, y_prev, x): the
+    count path, its estimator fed the position y = q and dy = q - y_prev (quantization left out)."""
     n, nx, ts = d.spec.n, d.n_states, d.spec.sample_time
     scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
     a = np.array([ax.inertia for ax in d.spec.axes]) * scale
@@ -64,12 +67,18 @@ def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
     # the equilibrium: at rest at the operating point, on the reference (task modes: h_ref = h(q0))
     q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
     ref0 = np.array(d.h(q0)).ravel()
-    tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ca.DM(ref0), ca.DM.zeros(n))
+    if d.step_counts is None:
+        tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ca.DM(ref0), ca.DM.zeros(n))
+        sensor, sensor_next, sensor0 = [], [], []
+    else:
+        y_prev = ca.SX.sym("y_prev", n)
+        tau, xn = d.step_counts(x, ca.DM.ones(nx), ca.DM.ones(n), q, q - y_prev, ca.DM(ref0), ca.DM.zeros(n))
+        sensor, sensor_next, sensor0 = [y_prev], [q], [q0]
     acc = tau / ca.DM(a)
-    nxt = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, xn)
-    state = ca.vertcat(q, w, x)
+    nxt = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, *sensor_next, xn)
+    state = ca.vertcat(q, w, *sensor, x)
     jac = ca.Function("closed_loop", [state], [ca.jacobian(nxt, state)])
-    return np.array(jac(np.concatenate([q0, np.zeros(n + nx)])))
+    return np.array(jac(np.concatenate([q0, np.zeros(n), *sensor0, np.zeros(nx)])))
 
 
 def certify(d: Design, inertia_scale=None) -> Certificate:

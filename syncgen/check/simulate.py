@@ -220,6 +220,13 @@ def report_text(spec: Spec, result: SimResult) -> str:
     if m.task:
         lines.append(f"{'axis':<12}{'max |effort|':>16}")
         lines += [f"{ax.name:<12}{_fmt(v, '.4g', ax.effort_unit):>16}" for ax, v in zip(spec.axes, m.max_abs_tau)]
+    if spec.sensors is not None:
+        sm = result.summary
+        lines.append(f"{'axis':<12}{'ripple p-p':>16}{'ripple RMS':>16}{'velocity err':>16}   (last second, "
+                     f"encoder counts through the {spec.sensors.estimator} estimator)")
+        lines += [f"{ax.name:<12}{_fmt(sm['tau_ripple_pp'][k], '.3e', ax.effort_unit):>16}"
+                  f"{_fmt(sm['tau_ripple_rms'][k], '.3e', ax.effort_unit):>16}"
+                  f"{_fmt(sm['velocity_error_rms'][k], '.3e', ax.velocity_unit):>16}" for k, ax in enumerate(spec.axes)]
     sync = m.sync
     if m.sync_error is None:
         lines.append(f"sync error: none, mode {spec.coupling.mode.value!r} synchronizes no coordinates"

@@ -11,66 +11,24 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import numpy as np
 
 from ..synthesis.law import COND_WARN, Design, design
 from ..emit import codegen
-from ..errors import escape
 from ..spec.model import Law, Mode, Spec
-from ..toolchain import ccontroller
 from ..toolchain.cc import CompileError, find_cc
-from . import certify, roundoff, sweep as _sweep
+from . import certify, sweep as _sweep
+from .equivalence import equivalence as _equivalence
+from .noisecheck import noise_checks
+from .result import Check, Report
 from .simulate import compile_sim, run_sim
 
 DISCRETIZATION_MAX = 0.5      # l Ts: the observer pole exp(-l Ts) must be well inside the unit circle
-SATURATION_MAX = 0.01        # share of the last second a torque may sit on its limit
 SEPARATION_MIN = 2.0          # observer gain / fastest loop gain (C or K)
 ALPHA_MARGIN_MIN = 2.0        # alpha may grow or shrink by this factor before Omega turns singular
-# C vs CasADi (which evaluates in double): every output within its rounding-error bound in the spec's
-# real type, propagated through the design's graph (roundoff.py). A fixed relative tolerance cannot
-# serve: the observers' states and the synchronization errors are small differences of large terms.
-EQUIVALENCE_SAMPLES = 200
-TRAJECTORY_STEPS = 3000
 SAMPLE_TIME_MARGIN_MIN = 2.0  # the largest stable sample time / the spec's
 FAULT_BAND_DEFAULT = 1e-3     # rad: "back on track" when acceptance sets no steady_state_error_max
-
-
-@dataclass(frozen=True)
-class Check:
-    name: str
-    value: float | str | None
-    threshold: str
-    passed: bool
-    path: str = ""           # the spec key it concerns
-    detail: str = ""
-
-
-@dataclass(frozen=True)
-class Report:
-    spec: str
-    checks: tuple[Check, ...]
-    elapsed: float
-
-    @property
-    def passed(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    def as_dict(self) -> dict:
-        return {"spec": self.spec, "passed": self.passed, "elapsed_s": round(self.elapsed, 3),
-                "checks": [asdict(c) for c in self.checks]}
-
-    def text(self) -> str:
-        rows = []
-        for c in self.checks:
-            value = c.value if isinstance(c.value, str) or c.value is None else f"{c.value:.4g}"
-            rows.append(f"{'PASS' if c.passed else 'FAIL'}  {c.name:<44} {value!s:>13}  {c.threshold:<20}"
-                        f"{'  [' + c.path + ']' if c.path else ''}{'  ' + c.detail if c.detail else ''}")
-        verdict = "all checks passed" if self.passed else \
-            f"{sum(not c.passed for c in self.checks)} of {len(self.checks)} checks FAILED"
-        return "\n".join([f"syncgen verify {escape(self.spec, 200)}"] + rows + [f"{verdict} ({self.elapsed:.1f} s)"])
 
 
 def _static(d: Design) -> list[Check]:
@@ -195,82 +153,6 @@ def _fault_tolerance(d: Design, exe: Path) -> list[Check]:
     return out
 
 
-def _against_bound(d: Design, rows: list[tuple], got: list[np.ndarray], ok: list[bool]) -> tuple[float, float]:
-    """The C step's outputs `got` against d.step at the same inputs `rows`: (worst difference / its
-    rounding-error bound, largest difference relative to max(|value|, 1)). A step that refused its
-    inputs (ok False) is an infinite difference."""
-    args = [np.array([r[j] for r in rows], dtype=float) for j in range(len(rows[0]))]
-    _, bounds = roundoff.bounds(d.step, args, d.spec.real)
-    bound = np.hstack(bounds)
-    want = np.hstack([np.array(v).T for v in d.step.map(len(rows))(*[a.T for a in args])])  # CasADi's values
-    refused = ~np.array(ok)[:, None]
-    diff = np.where(refused, np.inf, np.abs(np.array(got, dtype=float) - want))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.where(diff == 0, 0.0, diff / bound)
-    ratio = np.where(refused, np.inf, ratio)
-    return float(np.max(ratio)), float(np.max(diff / np.maximum(np.abs(want), 1.0)))
-
-
-def _equivalence_check(name: str, d: Design, rows, got, ok, what: str) -> Check:
-    worst, rel = _against_bound(d, rows, got, ok)
-    return Check(name, worst, "<= 1", worst <= 1.0, "",
-                 f"worst difference / its {d.spec.real} rounding-error bound over {what} (largest relative "
-                 f"difference {rel:.2g})")
-
-
-def _trajectory_equivalence(d: Design, ctl) -> Check:
-    """The C step against the CasADi function along a closed-loop trajectory (exact nominal plant)."""
-    spec = d.spec
-    n, ts = spec.n, spec.sample_time
-    a = np.array([ax.inertia for ax in spec.axes])
-    r = spec.simulation.reference
-    ref = (np.array(r.offset) + np.array(r.value) * np.sin(np.array(r.phase))) if r.type == "sine" \
-        else np.array(r.value)
-    ctl.init()
-    q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
-    ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
-    rows, got, ok = [], [], []
-    as_c = lambda v: np.asarray(v, dtype=ctl.dtype)     # noqa: E731  what the C step receives (exact in its type)
-    for _ in range(TRAJECTORY_STEPS):
-        st = ctl.get_state()
-        status, tau = ctl.step(q, w, ref, np.zeros(n))
-        rows.append((st["x"], st["started"], st["enabled"], as_c(q), as_c(w), as_c(ref), np.zeros(n)))
-        got.append(np.concatenate([tau, ctl.get_state()["x"]]))
-        ok.append(status == 0)
-        acc = tau.astype(float) / a
-        q, w = q + ts * w + 0.5 * ts * ts * acc, w + ts * acc
-        if spec.real == "float":
-            q, w = q.astype(np.float32).astype(float), w.astype(np.float32).astype(float)
-    return _equivalence_check("equivalence.trajectory", d, rows, got, ok,
-                              f"{TRAJECTORY_STEPS} closed-loop steps from rest")
-
-
-def _equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
-    """The compiled C step against the CasADi function on random states and inputs."""
-    ctl = ccontroller.load(build_dir, cc=find_cc())
-    rng = np.random.default_rng(seed)
-    n, nx = d.spec.n, d.n_states
-    rows, got, ok = [], [], []
-    for _ in range(EQUIVALENCE_SAMPLES):
-        x = rng.normal(0, 10, nx)
-        started = rng.integers(0, 2, nx).astype(float)
-        en = (rng.random(n) < 0.85).astype(float)
-        q, dq, ref, dref = (rng.normal(0, s, n) for s in (2.0, 5.0, 2.0, 5.0))
-        if d.is_task:      # inside the domain, where the step computes (elsewhere it returns status 2)
-            q = np.array([rng.uniform(lo, hi) if np.isfinite(lo) and np.isfinite(hi) else v
-                          for (lo, hi), v in zip(d.spec.task.domain, q)])
-        if d.spec.real == "float":
-            x, q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (x, q, dq, ref, dref))
-        ctl.set_state(x, started, en)
-        status, tau_c = ctl.step(q, dq, ref, dref)
-        rows.append((x, started, en, q, dq, ref, dref))
-        got.append(np.concatenate([tau_c, ctl.get_state()["x"]]))
-        ok.append(status == 0)
-    return [_equivalence_check("equivalence.random_inputs", d, rows, got, ok,
-                               f"{EQUIVALENCE_SAMPLES} random states and inputs"),
-            _trajectory_equivalence(d, ctl)]
-
-
 def _simulated(d: Design, result) -> list[Check]:
     spec, acc, m = d.spec, d.spec.acceptance, result.metrics
     out = [Check("simulation.finite", "yes" if result.summary["finite"] else "no", "finite", result.summary["finite"]),
@@ -281,11 +163,14 @@ def _simulated(d: Design, result) -> list[Check]:
     for k, ax in enumerate(spec.axes):
         if ax.torque_limit is not None:
             share = fractions[k]
-            out.append(Check(f"simulation.saturation.{ax.name}", share, f"<= {SATURATION_MAX:g}",
-                             share <= SATURATION_MAX, f"axes[{k}].torque_limit",
+            out.append(Check(f"simulation.saturation.{ax.name}", share, f"<= {acc.saturation_max:g}",
+                             share <= acc.saturation_max, f"axes[{k}].torque_limit",
                              f"fraction of the last second's steps at which the {ax.effort_unit} command sat on "
                              f"its limit {ax.torque_limit:g} {ax.effort_unit} (peak |command| "
-                             f"{m.max_abs_tau[k]:.4g}); a loop that limit-cycles between its limits fails here"))
+                             f"{m.max_abs_tau[k]:.4g}); a loop that limit-cycles between its limits fails here "
+                             "(acceptance.saturation_max sets the limit)"))
+    if spec.sensors is not None:
+        out += noise_checks(d, result)
     for key, figure in (("settling_time_max", "settling_time"), ("steady_state_error_max", "steady_state_error"),
                         ("peak_error_max", "peak_error")):
         limit = getattr(acc, key)

@@ -88,7 +88,11 @@ def _context(d: Design) -> dict:
     record_every = max(1, int(round(sim.record_interval / ts)))
     events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
                "enabled": 1 if ev.tracking == "restored" else 0} for ev in sim.events]
-    velocity_filter = -math.expm1(-sim.sensors.bandwidth * ts) if sim.sensors.velocity == "filtered_difference" else 0
+    est = d.estimator
+    sensors = False
+    if est is not None:
+        sensors = {**docs.sensors(spec, est.n_torque), "kernel": d.estimator_kernel.body,
+                   "operations": d.estimator_kernel.operations, "calls": d.estimator_kernel.calls}
     task = d.task_check
     domain = [f"{ax.name} in [{lo:.17g}, {hi:.17g}] {ax.position_unit}" for ax, (lo, hi) in zip(spec.axes, spec.task.domain)
               if not (math.isinf(lo) and math.isinf(hi))] if task else []
@@ -108,6 +112,11 @@ def _context(d: Design) -> dict:
         "sample_time_text": f"{ts:g}", "sample_time_literal": real_literal(ts, spec.real),
         "blocks": d.blocks, "one": one, "zero": zero,
         "step_indent": " " * len(f"int {name}_step("), "law_indent": " " * len(f"static void {name}__law("),
+        "counts_indent": " " * len(f"int {name}_step_counts("), "control_indent": " " * len(f"static int {name}__control("),
+        "est_indent": " " * len(f"static void {name}__estimate("),
+        "sensors": sensors, "n_law": d.n_law_states, "n_est": d.n_states - d.n_law_states,
+        "n_torque": est.n_torque if est else 0, "compensates": bool(est and est.compensates),
+        "zeros": ", ".join([zero] * n),
         "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
         # inputs tested explicitly: those the emitter cannot prove to reach chk, and in the task modes all
         # (a finite q outside the domain can give non-finite results: status 2, told from a bad input)
@@ -128,8 +137,10 @@ def _context(d: Design) -> dict:
         "step_at": repr(plant.step_disturbance.at if plant.step_disturbance else -1.0),
         "spring": repr(plant.coupling_stiffness),
         "ref_value": _join(sim.reference.value), "ref_frequency": repr(sim.reference.frequency),
-        "counts_per_rad": repr(float(sim.sensors.encoder_counts_per_rad or 0.0)),
-        "velocity_filter": repr(float(velocity_filter)), "events": events,
+        "events": events,
+        "sim_counts_per_unit": _join(spec.sensors.counts_per_unit) if est else "",
+        "sim_counter_mask": ", ".join(f"0x{(1 << b) - 1:X}UL" for b in spec.sensors.counter_bits) if est else "",
+        "sim_direction": ", ".join(f"{d:d}.0" for d in spec.sensors.direction) if est else "",
     }
 
 

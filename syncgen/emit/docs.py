@@ -10,7 +10,7 @@ import math
 from fractions import Fraction
 
 from ..spec.model import Law, Mode, Spec
-from .ctext import comment_text
+from .ctext import comment_text, real_literal
 
 RIG_COUNTS_PER_RAD = 14016.0   # the paper's rig's encoder, when the spec declares none
 
@@ -61,12 +61,35 @@ def precision_doc(spec: Spec, is_task: bool) -> str:
             " * (C q - C ref would lose the error in the rounding of two large products).")
     if spec.real == "float":
         unit = _position_unit(spec)
-        counts = spec.simulation.sensors.encoder_counts_per_rad or RIG_COUNTS_PER_RAD
+        counts = min(spec.sensors.counts_per_unit) if spec.sensors else RIG_COUNTS_PER_RAD
         spacing = 2.0 ** (math.frexp(1000.0)[1] - 24)          # float's spacing at 1000: 2^-14
         text += ("\n * With float, what remains is the rounding of q and ref themselves: their spacing is\n"
                  f" * {spacing:.2g} {unit} at |q| = 1000 {unit}, under one encoder count (1/{counts:g} {unit} ="
                  f" {1.0 / counts:.2g} {unit}).")
     return text
+
+
+ESTIMATOR_DOC = {"difference": "the backward difference of the counts through a first-order filter",
+                 "pll": "a critically damped second-order tracking loop",
+                 "observer": "a model-based observer of position, velocity and disturbance fed the applied torque"}
+
+
+def sensors(spec: Spec, n_torque: int) -> dict:
+    """The header's and the .c's text and tables of the sensors section (per axis)."""
+    sn = spec.sensors
+    bits = sorted(set(sn.counter_bits))
+    return {
+        "estimator_doc": f"{sn.estimator}: {ESTIMATOR_DOC[sn.estimator]}",
+        "bits_doc": " or ".join(f"{b}-bit" for b in bits) + " counters, as the spec declares per axis",
+        "axes_doc": [f"{ax.name}: {c:.10g} counts per {ax.position_unit} (one count {1.0 / c:.4g} {ax.position_unit}), "
+                     f"{b}-bit counter, direction {d:+d}, estimator bandwidth {bw:g} rad/s"
+                     for ax, c, b, d, bw in zip(spec.axes, sn.counts_per_unit, sn.counter_bits, sn.direction,
+                                                sn.bandwidth)],
+        "count": ", ".join(real_literal(1.0 / c, spec.real) for c in sn.counts_per_unit),
+        "mask": ", ".join(f"0x{(1 << b) - 1:X}U" for b in sn.counter_bits),
+        "half": ", ".join(f"0x{1 << (b - 1):X}U" for b in sn.counter_bits),
+        "direction": ", ".join(str(d) for d in sn.direction),
+    }
 
 
 def units(spec: Spec, is_task: bool) -> dict:

@@ -37,6 +37,8 @@ def gain_keys(spec: Spec) -> dict[str, str]:
         keys["coupling.alpha"] = ""
     if spec.coupling.lam is not None:
         keys["coupling.lambda"] = ""
+    if spec.sensors is not None:
+        keys["sensors.estimator.bandwidth"] = "rad/s"
     return keys
 
 
@@ -48,6 +50,8 @@ def nominal(spec: Spec, key: str) -> tuple[float, ...]:
         return spec.coupling.alpha
     if key == "coupling.lambda":
         return (spec.coupling.lam,)
+    if key == "sensors.estimator.bandwidth":
+        return spec.sensors.bandwidth
     loop = spec.sync if key.startswith("control.sync.") else spec.control
     field = key.rsplit(".", 1)[1]
     return loop.law.gain if field in ("K", "U") else getattr(loop, field)
@@ -63,6 +67,8 @@ def with_gains(spec: Spec, factors: dict[str, float]) -> Spec:
             spec = dataclasses.replace(spec, coupling=dataclasses.replace(spec.coupling, alpha=scaled))
         elif key == "coupling.lambda":
             spec = dataclasses.replace(spec, coupling=dataclasses.replace(spec.coupling, lam=scaled[0]))
+        elif key == "sensors.estimator.bandwidth":
+            spec = dataclasses.replace(spec, sensors=dataclasses.replace(spec.sensors, bandwidth=scaled))
         else:
             which = "sync" if key.startswith("control.sync.") else "control"
             loop, field = getattr(spec, which), key.rsplit(".", 1)[1]

@@ -5,7 +5,8 @@ and default of every key are documented in docs/spec.md; DESIGN.md's keys are a 
 A spec is checked against the published JSON Schema (schema.py, `syncgen schema`) first, then read
 and checked for its semantics here; both report YAML paths. A null value is an absent key. The
 `simulation` and `acceptance` sections (the validation scenario and its limits) are read by
-scenario.py, `task` by task.py, matrices by matrix.py; names.py lists the names a controller may
+scenario.py, `sensors` (encoder counts and the velocity estimator) by sensors.py, `task` by task.py,
+matrices by matrix.py; names.py lists the names a controller may
 not take (standard headers, CMake's reserved targets).
 """
 
@@ -27,6 +28,7 @@ from .names import reserved_name
 from .reader import IDENT, Ctx, Map, choice, describe, identifier, number, prefix_hint, short, vector
 from .gains import read_sweep
 from .scenario import read_acceptance, read_simulation
+from .sensors import read_sensors
 from .schemamsg import schema_message
 from .task import read_task
 from .yamlload import MAX_BYTES, load_yaml
@@ -138,8 +140,8 @@ def schema_problem(tree) -> tuple[str, str] | None:
 
 def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     top = Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
-                               "disturbance_observer", "coupling", "task", "control", "simulation",
-                               "acceptance", "sweep"))
+                               "disturbance_observer", "coupling", "task", "control", "sensors",
+                               "simulation", "acceptance", "sweep"))
     version = top.required("syncgen")
     if isinstance(version, bool) or version != FORMAT_VERSION:
         raise ctx.error("syncgen", f"spec format version {short(version)} is not known to this syncgen "
@@ -185,6 +187,8 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     elif control_map.has("sync"):
         raise ctx.error("control.sync", f"applies only to mode 'coupled_control', not {coupling.mode.value!r}")
 
+    # before acceptance: its counts bound the settling band, and some limits are measured only with it
+    sensors = read_sensors(ctx, top.get("sensors"), axes, sample_time) if top.has("sensors") else None
     simulation = read_simulation(ctx, top.get("simulation", {}), n, sample_time, tuple(ax.inertia for ax in axes))
     if task is not None and (top.get("simulation", {}) or {}).get("initial_position") is None:
         # task modes: by default the plant starts at the centre of the domain, where J is regular
@@ -192,11 +196,11 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
     acceptance = read_acceptance(ctx, top.get("acceptance", {}), simulation, axes, task is not None, real,
-                                 synchronizes=coupling.mode is not Mode.TASK)
+                                 sensors, synchronizes=coupling.mode is not Mode.TASK)
     spec = Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
-                lines=tuple(sorted(ctx.lines.items())), task=task)
+                lines=tuple(sorted(ctx.lines.items())), task=task, sensors=sensors)
     sweep = read_sweep(ctx, top.get("sweep"), spec)     # needs the spec: which gains it has
     return spec if sweep is None else dataclasses.replace(spec, sweep=sweep)
 

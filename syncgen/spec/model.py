@@ -138,13 +138,6 @@ class Event:
 
 
 @dataclass(frozen=True)
-class Sensors:
-    encoder_counts_per_rad: float | None
-    velocity: str                  # exact | filtered_difference
-    bandwidth: float               # rad/s of the velocity filter
-
-
-@dataclass(frozen=True)
 class Uncertainty:
     """Ranges for `verify --sweep`: (plant key, low, high), drawn uniformly per axis."""
     ranges: tuple[tuple[str, float, float], ...]
@@ -166,10 +159,32 @@ class Simulation:
     plant: Plant
     reference: Reference
     events: tuple[Event, ...]
-    sensors: Sensors
     record_interval: float
     uncertainty: Uncertainty = Uncertainty((), 1)
     initial_position: tuple[float, ...] = ()    # q(0); empty: all zero
+
+
+ESTIMATORS = ("observer", "pll", "difference")
+COUNTER_BITS = (16, 32)
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """The top-level `sensors` section: what the firmware hands the controller (raw values of a hardware
+    encoder counter per axis) and how the controller estimates velocity from them (docs/derivation.md)."""
+    counts_per_unit: tuple[float, ...]   # counts per rad (rotary) or per m (linear), after any gear
+    counter_bits: tuple[int, ...]        # 16 | 32: the counter's width; it wraps modulo 2^bits
+    direction: tuple[int, ...]           # +1: the count rises with the axis's position; -1: it falls
+    estimator: str                       # observer | pll | difference
+    bandwidth: tuple[float, ...]         # rad/s: the estimator's bandwidth, per axis
+
+    def count(self, k: int) -> float:
+        """One count of axis k, in its position unit."""
+        return 1.0 / self.counts_per_unit[k]
+
+
+RIPPLE_MAX = 0.1       # default acceptance.torque_ripple_max: peak-to-peak, a fraction of the torque limit
+SATURATION_MAX = 0.01  # default acceptance.saturation_max: fraction of the last second at the limit
 
 
 @dataclass(frozen=True)
@@ -178,6 +193,9 @@ class Acceptance:
     steady_state_error_max: float | None
     sync_error_max: float | None
     peak_error_max: float | None
+    torque_ripple_max: float = RIPPLE_MAX     # steady-state quantization ripple (p-p) / torque limit
+    saturation_max: float = SATURATION_MAX    # fraction of the last second any axis sits at its limit
+    velocity_error_max: float | None = None   # RMS of the velocity estimate's error; None: the default
 
 
 @dataclass(frozen=True)
@@ -198,6 +216,7 @@ class Spec:
     lines: tuple[tuple[str, int], ...] = ()
     task: Task | None = None       # the task modes' h(q)
     sweep: DesignSweep | None = None   # the `sweep` section: gain ranges and the pass/fail map
+    sensors: Sensors | None = None     # the `sensors` section: encoder counts in, velocity estimated inside
 
     @property
     def n(self) -> int:

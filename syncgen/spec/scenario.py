@@ -1,7 +1,8 @@
 """The `simulation` and `acceptance` sections of spec format v1: the validation scenario (true
-plant, reference, events, sensors, uncertainty ranges) and the limits it is judged by, with the
-checks that a limit can be measured at all in that scenario. loader.py reads the rest of the format
-and calls these; the meaning of every key is in docs/spec.md.
+plant, reference, events, uncertainty ranges) and the limits it is judged by, with the checks that a
+limit can be measured at all in that scenario (some only with the top-level `sensors` section,
+sensors.py). loader.py reads the rest of the format and calls these; the meaning of every key is in
+docs/spec.md.
 """
 
 from __future__ import annotations
@@ -9,14 +10,16 @@ from __future__ import annotations
 import math
 import struct
 
-from .model import (SETTLING_BAND, Acceptance, Event, Plant, Reference, Sensors, Simulation, StepDisturbance,
-                    Uncertainty)
+from .model import (RIPPLE_MAX, SATURATION_MAX, SETTLING_BAND, Acceptance, Event, Plant, Reference, Sensors,
+                    Simulation, StepDisturbance, Uncertainty)
 from .reader import PARAM_RANGE, Ctx, Map, choice, describe, number, prefix_hint, short, vector
 
 # positions the simulation starts at or tracks: within what every real type (float too) represents
 POSITION = {"ge": -1e12, "le": 1e12}
 REFERENCE_KEYS = ("value", "type", "amplitude", "frequency", "offset", "phase")   # of both reference types
 MAX_STEPS = 5e7       # samples of one simulation: well within a 32-bit C long (<name>_sim.c counts in long)
+MOVED = ("moved to the top-level `sensors` section (encoder counts in, velocity estimated inside the "
+         "controller): see docs/spec.md")
 
 
 def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ...] | None = None) -> Simulation:
@@ -51,7 +54,8 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
             raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {short(axis)}")
         events.append(Event(at, axis, choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
     events.sort(key=lambda ev: ev.at)
-    sensors = _read_sensors(ctx, m.get("sensors", {}))
+    if m.has("sensors"):        # the old form: a known key only to say where it went
+        raise ctx.error("simulation.sensors", MOVED)
     default_record = max(ts, min(1e-3, duration / 5000.0))
     # at most the duration: the number of samples between rows is a C long in <name>_sim.c
     record = number(ctx, m.get("record_interval", default_record), "simulation.record_interval", gt=0,
@@ -62,7 +66,7 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
         raise ctx.error("simulation.record_interval", "would record more than 2e6 rows; choose a larger interval")
     initial = vector(ctx, m.get("initial_position", 0.0), "simulation.initial_position", n,
                      **POSITION)
-    return Simulation(duration, plant, reference, tuple(events), sensors, record,
+    return Simulation(duration, plant, reference, tuple(events), record,
                       _read_uncertainty(ctx, m.get("uncertainty", {}), inertia), initial)
 
 
@@ -118,19 +122,6 @@ def _read_reference(ctx: Ctx, r, n: int, ts: float) -> Reference:
                      vector(ctx, rm.get("phase", 0.0), "simulation.reference.phase", n, **POSITION))
 
 
-def _read_sensors(ctx: Ctx, value) -> Sensors:
-    s = Map(ctx, value, "simulation.sensors", ("encoder_counts_per_rad", "velocity", "bandwidth"))
-    counts = s.get("encoder_counts_per_rad")
-    if counts is not None:
-        counts = number(ctx, counts, "simulation.sensors.encoder_counts_per_rad", gt=0, param=True)
-    velocity = choice(ctx, s.get("velocity", "exact"), "simulation.sensors.velocity", ("exact", "filtered_difference"))
-    # bandwidth x sample_time sets the filter's coefficient 1 - exp(-bandwidth Ts), written into <name>_sim.c
-    bandwidth = number(ctx, s.get("bandwidth", 2000.0), "simulation.sensors.bandwidth", gt=0, param=True)
-    if s.has("bandwidth") and velocity != "filtered_difference":
-        raise ctx.error("simulation.sensors.bandwidth", "applies only to velocity: filtered_difference")
-    return Sensors(counts, velocity, bandwidth)
-
-
 UNCERTAIN = {"inertia_scale": {"gt": 0, "param": True}, "viscous": {"ge": 0}, "coulomb": {"ge": 0},
              "coupling_stiffness": {"ge": 0}, "load": {}, "step_torque": {}}
 
@@ -173,40 +164,34 @@ def _resolution(x: float, real: str) -> float:
     return 2.0 ** max(math.frexp(abs(x))[1] - 24, -149) if x else 2.0 ** -149
 
 
-def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str,
+LIMITS = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
+SENSED = ("torque_ripple_max", "velocity_error_max")     # figures of the encoder and the estimator
+
+
+def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str, sensors: Sensors | None,
                     synchronizes: bool = True) -> Acceptance:
-    keys = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
-    m = Map(ctx, value, "acceptance", keys)
-    vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in keys]
-    acc = Acceptance(*vals)
+    """`sensors`: the top-level section (None without one): its counts bound the settling band, and
+    the ripple and velocity-error limits are measured only with it."""
+    m = Map(ctx, value, "acceptance", LIMITS + ("torque_ripple_max", "saturation_max", "velocity_error_max"))
+    vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in LIMITS]
+    for key in SENSED:
+        if m.has(key) and sensors is None:
+            raise ctx.error(f"acceptance.{key}", "measured only with a sensors section (encoder counts in, "
+                            "velocity estimated inside the controller), and the spec has none")
+    ripple = number(ctx, m.get("torque_ripple_max", RIPPLE_MAX), "acceptance.torque_ripple_max", gt=0)
+    saturation = number(ctx, m.get("saturation_max", SATURATION_MAX), "acceptance.saturation_max", ge=0, le=1,
+                        hint=_fraction_hint)
+    velocity = m.get("velocity_error_max")
+    if velocity is not None:
+        velocity = number(ctx, velocity, "acceptance.velocity_error_max", gt=0)
+    for key in ("torque_ripple_max", "saturation_max"):
+        if m.has(key) and all(ax.torque_limit is None for ax in axes):
+            raise ctx.error(f"acceptance.{key}", "measured only on axes with a torque_limit (it is a fraction "
+                            "of it), and no axis has one")
+    acc = Acceptance(*vals, torque_ripple_max=ripple, saturation_max=saturation, velocity_error_max=velocity)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
-        if sim.reference.type != "constant":
-            raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
-                            f"reference, and simulation.reference.type is {sim.reference.type!r}")
-        start = sim.initial_position or (0.0,) * len(axes)
-        # the controller sees q and ref in its real type, q through the encoder if there is one: the
-        # settling band, a fraction of the initial error it sees, must be at least the spacing of that
-        # type's numbers there and one encoder count (in a float build a start and a reference that
-        # round to the same float leave no error at all)
-        as_real = _to_float32 if real == "float" else float
-        count = 1.0 / sim.sensors.encoder_counts_per_rad if sim.sensors.encoder_counts_per_rad else 0.0
-        for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
-            if task:                         # task modes: e(0) = h(q0) - ref, known only after design
-                continue
-            where = f"(simulation.reference.value[{k}])"
-            if r == q0:
-                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
-                                f"({r:g}): with no initial error there is no settling time to measure {where}")
-            band = SETTLING_BAND * abs(as_real(r) - as_real(q0))
-            spacing = _resolution(max(abs(r), abs(q0)), real)
-            if band < max(spacing, count):
-                what = (f"one encoder count ({count:.3g} rad)" if count > spacing else
-                        f"the spacing of {real} numbers there ({spacing:.3g} rad)")
-                raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts {abs(r - q0):.3g} rad "
-                                f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
-                                f"initial error the controller sees, is {band:.3g} rad, finer than {what}, "
-                                f"so it cannot be measured {where}")
+        _check_settling(ctx, sim, axes, task, real, sensors)
     if acc.sync_error_max is not None and not synchronizes:
         raise ctx.error("acceptance.sync_error_max", "mode 'task' synchronizes nothing (its error is h(q) - h_ref "
                         "alone), so there is no synchronization error to limit; use task_sync or "
@@ -215,3 +200,39 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
                         "simulation.events is empty")
     return acc
+
+
+def _fraction_hint(value: float) -> str | None:
+    """A fraction written as a percentage (5 for 0.05)."""
+    return f"it is a fraction, not a percentage; did you mean {value / 100:g}?" if 1 < value <= 100 else None
+
+
+def _check_settling(ctx: Ctx, sim: Simulation, axes, task: bool, real: str, sensors: Sensors | None) -> None:
+    """The settling time can be measured: a constant reference, and a settling band the controller sees."""
+    if sim.reference.type != "constant":
+        raise ctx.error("acceptance.settling_time_max", "the settling time is measured only for a constant "
+                        f"reference, and simulation.reference.type is {sim.reference.type!r}")
+    start = sim.initial_position or (0.0,) * len(axes)
+    # the controller sees q and ref in its real type, q through the encoder if there is one: the
+    # settling band, a fraction of the initial error it sees, must be at least the spacing of that
+    # type's numbers there and one encoder count (in a float build a start and a reference that
+    # round to the same float leave no error at all)
+    as_real = _to_float32 if real == "float" else float
+    for k, (ax, r, q0) in enumerate(zip(axes, sim.reference.value, start)):
+        if task:                         # task modes: e(0) = h(q0) - ref, known only after design
+            continue
+        where = f"(simulation.reference.value[{k}])"
+        unit = ax.position_unit
+        if r == q0:
+            raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts at its reference "
+                            f"({r:g}): with no initial error there is no settling time to measure {where}")
+        count = sensors.count(k) if sensors is not None else 0.0
+        band = SETTLING_BAND * abs(as_real(r) - as_real(q0))
+        spacing = _resolution(max(abs(r), abs(q0)), real)
+        if band < max(spacing, count):
+            what = (f"one encoder count ({count:.3g} {unit})" if count > spacing else
+                    f"the spacing of {real} numbers there ({spacing:.3g} {unit})")
+            raise ctx.error("acceptance.settling_time_max", f"axis {ax.name} starts {abs(r - q0):.3g} {unit} "
+                            f"from its reference {r!r}: the settling band, {SETTLING_BAND:.0%} of the "
+                            f"initial error the controller sees, is {band:.3g} {unit}, finer than {what}, "
+                            f"so it cannot be measured {where}")

@@ -20,7 +20,7 @@ def _per_axis(item: dict, what: str) -> dict:
 # every gain a `sweep.gains` key may name (gains.gain_keys says which a given spec has)
 GAIN_KEYS = ("disturbance_observer.gain", "control.C", "control.law.K", "control.law.U", "control.observer_gain",
              "control.sync.C", "control.sync.law.K", "control.sync.law.U", "control.sync.observer_gain",
-             "coupling.alpha", "coupling.lambda")
+             "coupling.alpha", "coupling.lambda", "sensors.estimator.bandwidth")
 
 IDENT = {"type": "string", "pattern": "^[A-Za-z][A-Za-z0-9_]*$", "maxLength": 31}
 
@@ -44,6 +44,22 @@ LOOP_PROPS = {
     "C": _per_axis(POSITIVE, "generalized error gain C, 1/s"),
     "law": LAW,
     "observer_gain": _per_axis(POSITIVE, "equivalent-control observer gain L, 1/s"),
+}
+
+SENSORS = {
+    "type": "object", "additionalProperties": False, "required": ["estimator"],
+    "description": "encoder counts in, velocity estimated inside the controller",
+    "oneOf": [{"required": ["counts_per_rev"]}, {"required": ["counts_per_unit"]}],
+    "dependentRequired": {"gear": ["counts_per_rev"]},
+    "properties": {
+        "counts_per_rev": _per_axis(POSITIVE, "counts per motor revolution after x4 decoding (rotary axes)"),
+        "gear": _per_axis({**POSITIVE, "default": 1}, "motor revolutions per axis revolution"),
+        "counts_per_unit": _per_axis(POSITIVE, "counts per rad (rotary) or per m (linear), after any gear"),
+        "counter_bits": _per_axis({"enum": [16, 32], "default": 32}, "width of the hardware counter, which wraps"),
+        "direction": _per_axis({"enum": [1, -1], "default": 1}, "-1: the count falls as the position rises"),
+        "estimator": {"type": "object", "required": ["type", "bandwidth"], "additionalProperties": False,
+                      "properties": {"type": {"enum": ["observer", "pll", "difference"]},
+                                     "bandwidth": _per_axis(POSITIVE, "rad/s")}}},
 }
 
 SCHEMA: dict = {
@@ -118,13 +134,17 @@ SCHEMA: dict = {
             "events": {"type": "array", "items": {
                 "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
                 "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},
-                               "tracking": {"enum": ["lost", "restored"]}}}},
-            "sensors": {"type": "object", "additionalProperties": False, "properties": {
-                "encoder_counts_per_rad": POSITIVE,
-                "velocity": {"enum": ["exact", "filtered_difference"], "default": "exact"},
-                "bandwidth": {**POSITIVE, "description": "rad/s", "default": 2000}}}}},
+                               "tracking": {"enum": ["lost", "restored"]}}}}}},
+        "sensors": SENSORS,
         "acceptance": {"type": "object", "additionalProperties": False, "properties": {
-            k: POSITIVE for k in ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")}},
+            **{k: POSITIVE for k in ("settling_time_max", "steady_state_error_max", "sync_error_max",
+                                     "peak_error_max")},
+            "torque_ripple_max": {**POSITIVE, "default": 0.1, "description": "sensors only: steady-state "
+                                  "peak-to-peak torque over the last second, a fraction of the torque limit"},
+            "saturation_max": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.01,
+                               "description": "fraction of the last second an axis sits on its torque limit"},
+            "velocity_error_max": {**POSITIVE, "description": "sensors only: RMS error of the velocity "
+                                   "estimate over the last second (default: one count / (Ts sqrt 6))"}}},
         "sweep": {"type": "object", "additionalProperties": False, "required": ["gains"],
                   "description": "gain ranges for verify --sweep N and the pass/fail map of verify --plot DIR",
                   "properties": {

@@ -29,7 +29,7 @@ import numpy as np
 from ..emit.ctext import ConstantRangeError
 from ..errors import SpecError
 from ..spec.model import Law, Loop, Mode, Spec, TASK_MODES
-from . import cemit, structure, taskspace
+from . import cemit, estimator, structure, taskspace
 from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
 
 __all__ = ["COND_HARD", "COND_WARN", "Design", "Regularity", "StateBlock", "design", "injection_gain",
@@ -59,6 +59,12 @@ class Design:
     reenable_block: str | None                 # the block whose component k restarts when axis k is re-enabled
     step: ca.Function = field(repr=False)      # (x, started, en, q, dq, ref, dref) -> (tau, x_next)
     kernel: cemit.Kernel | None = field(repr=False)   # the step as C statements (reads x..dref, writes tau, xn)
+    n_law_states: int = 0                      # the law's states x[0..n_law_states-1]; the estimator's follow
+    estimator: estimator.Estimator | None = field(repr=False, default=None)   # the sensors' estimator
+    # the count path (sensors): (x, started, en, y, dy, ref, dref) -> (tau, x_next), x the whole state, y the
+    # measured position and dy its change since the last step (both in the axis's unit)
+    step_counts: ca.Function | None = field(repr=False, default=None)
+    estimator_kernel: cemit.Kernel | None = field(repr=False, default=None)   # reads xe, y, dy
     gains: dict = field(repr=False, default_factory=dict)   # discrete observer gains, for reports
     casadi_version: str = ca.__version__
     h: ca.Function | None = field(repr=False, default=None)  # q -> h(q) (task modes; else the identity)
@@ -120,6 +126,7 @@ class _LoopSX:
 _CONFIGURATION_MODE = {Mode.TASK: Mode.TRACKING, Mode.TASK_SYNC: Mode.SYNC,
                        Mode.TASK_COUPLED_ERROR: Mode.COUPLED_ERROR}
 _INPUT_NAMES = ("x", "started", "en", "q", "dq", "ref", "dref")
+_ESTIMATOR_NAMES = (("xe", "y", "dy"), ("qh", "wh", "dh", "xen"))    # the estimator kernel's arrays
 
 
 def _state_blocks(spec: Spec, mode: Mode) -> tuple[list[StateBlock], str]:
@@ -142,14 +149,16 @@ def _state_blocks(spec: Spec, mode: Mode) -> tuple[list[StateBlock], str]:
 class _Inputs:
     """The step's symbolic inputs x, started, en, q, dq, ref, dref; x and started cut by state block."""
 
-    def __init__(self, n: int, blocks: list[StateBlock]):
-        """The symbols, for n axes and this state layout."""
+    def __init__(self, n: int, blocks: list[StateBlock], dist: bool = False):
+        """The symbols, for n axes and this state layout; with `dist`, the disturbance estimate is an
+        input too (the sensors' observer estimates it)."""
         self.blocks = {b.name: b for b in blocks}
         nx = sum(b.size for b in blocks)
         self.x = ca.SX.sym("x", nx)
         self.started = ca.SX.sym("started", nx)
         self.en = ca.SX.sym("en", n)
         self.q, self.dq, self.ref, self.dref = (ca.SX.sym(s, n) for s in ("q", "dq", "ref", "dref"))
+        self.dist = ca.SX.sym("dist", n) if dist else None
 
     def state(self, name: str) -> tuple[ca.SX, ca.SX]:
         """The block's observer states and their `started` flags."""
@@ -160,6 +169,16 @@ class _Inputs:
     def args(self) -> list[ca.SX]:
         """The inputs in the step's argument order (`_INPUT_NAMES`)."""
         return [self.x, self.started, self.en, self.q, self.dq, self.ref, self.dref]
+
+    @property
+    def names(self) -> list[str]:
+        """The C names of the law kernel's inputs: `_INPUT_NAMES`, then dist if it is an input."""
+        return list(_INPUT_NAMES) + (["dist"] if self.dist is not None else [])
+
+    @property
+    def law_args(self) -> list[ca.SX]:
+        """The law's inputs: `args`, then dist if it is one."""
+        return self.args + ([self.dist] if self.dist is not None else [])
 
 
 @dataclass(frozen=True)
@@ -219,6 +238,8 @@ def _disturbance_estimate(spec: Spec, inp: _Inputs, A: ca.DM) -> tuple[ca.SX, ca
     """The disturbance observer's estimate tauhat, its state xi_d and discrete gains (zero, None, None
     without an observer)."""
     n, ts = spec.n, spec.sample_time
+    if inp.dist is not None:             # the sensors' observer estimates the disturbance
+        return inp.dist, None, None
     if not spec.dob_gain:
         return ca.DM.zeros(n), None, None
     gd = ca.DM([injection_gain(l, ts) for l in spec.dob_gain])
@@ -286,21 +307,25 @@ def _configuration_torque(a: np.ndarray, mats: Matrices, main: _LoopSX, inp: _In
 
 
 def _functions(inp: _Inputs, tau, xn: list, check, gate) -> tuple[ca.Function, ca.Function, list[str]]:
-    """`step` (x, started, en, q, dq, ref, dref) -> (tau, x_next), and `law`, the same with the wrapper's
-    finiteness check `chk` (and the task modes' `gate`), with law's output names."""
-    args, names = inp.args, list(_INPUT_NAMES)
-    step = ca.Function("step", args, [tau, ca.vertcat(*xn)], names, ["tau", "x_next"])
+    """`step` (x, started, en, q, dq, ref, dref) -> (tau, x_next), and `law`, the same (with dist where it
+    is an input) and the wrapper's finiteness check `chk` (and the task modes' `gate`), with law's output
+    names. `step` is the law with dist = 0: <name>_step, which runs no estimator."""
     outs, out_names = [tau, ca.vertcat(*xn), check], ["tau", "xn", "chk"]
     if gate is not None:
         outs.append(gate)
         out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
-    return step, ca.Function("law", args, outs, names, out_names), out_names
+    law = ca.Function("law", inp.law_args, outs, inp.names, out_names)
+    args = inp.args
+    called = law(*args, *([ca.DM.zeros(inp.dist.shape[0])] if inp.dist is not None else []))
+    step = ca.Function("step", args, called[:2], list(_INPUT_NAMES), ["tau", "x_next"])
+    return step, law, out_names
 
 
-def _kernel(spec: Spec, law: ca.Function, out_names: list[str]) -> cemit.Kernel:
+def _kernel(spec: Spec, law: ca.Function, out_names: list[str], in_names: list[str]) -> cemit.Kernel:
     """The step as C statements; a constant the real type cannot hold is the spec's to fix (exit 2)."""
     try:
-        return cemit.emit(law, list(_INPUT_NAMES), out_names, spec.real, ctype=f"{spec.name}_real", check="chk")
+        return cemit.emit(law, in_names, out_names, spec.real, ctype=f"{spec.name}_real",
+                          check="chk" if "chk" in out_names else None)
     except ConstantRangeError as exc:
         raise SpecError(f"a constant the control law computes from the spec's gains and matrices: {exc}; "
                         "bring the gains, sample time and matrix entries closer to 1 (or use real: double)",
@@ -314,7 +339,8 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
     a = np.array([ax.inertia for ax in spec.axes])
     mats = coupling_matrices(spec, mode)
     blocks, main_name = _state_blocks(spec, mode)
-    inp = _Inputs(spec.n, blocks)
+    est = estimator.build(spec) if spec.sensors else None
+    inp = _Inputs(spec.n, blocks, dist=bool(est and est.compensates))
     err = _task_error(spec, inp, mats.G, check_domain) if task else _configuration_error(inp, spec.n)
     A = ca.DM(a)
     gains: dict = {}
@@ -337,10 +363,21 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         xn.insert(0, _disturbance_update(spec, inp, A, xid, gains["dob"], tau))
     check = unsaturated + sum(ca.sum1(loop.sigma) for loop in loops)
     step, law, out_names = _functions(inp, tau, xn, check, err.gate)
-    kernel = _kernel(spec, law, out_names) if emit_c else None
+    kernel = _kernel(spec, law, out_names, inp.names) if emit_c else None
+    n_law = sum(b.size for b in blocks)
+    step_counts = est_kernel = None
+    if est is not None:
+        offsets = np.cumsum([n_law] + [size for _, size, _ in estimator.layout(est, spec.n)])
+        blocks += [StateBlock(name, int(at), size, what)
+                   for (name, size, what), at in zip(estimator.layout(est, spec.n), offsets)]
+        step_counts = estimator.count_path(est, law, n_law, spec.n)
+        gains.update(est.gains)
+        if emit_c:
+            est_kernel = _kernel(spec, est.function, list(_ESTIMATOR_NAMES[1]), list(_ESTIMATOR_NAMES[0]))
     return Design(spec=spec, T=mats.T, S=mats.S, Omega=mats.Omega, G=mats.G, G_inv=mats.G_inv,
                   regularity=mats.regularity, omega_singular_scales=mats.scales, blocks=tuple(blocks),
-                  n_states=sum(b.size for b in blocks),
+                  n_states=sum(b.size for b in blocks), n_law_states=n_law, estimator=est,
+                  step_counts=step_counts, estimator_kernel=est_kernel,
                   reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,
                   kernel=kernel, gains=gains, h=ca.Function("h", [inp.q], [err.h]), task_check=err.task_check,
                   operating_point=err.operating_point)

@@ -4,6 +4,7 @@ own plant models in the loop. `syncgen.load` is this module's `load`.
     ctl = syncgen.load("generated/paper4")     # compiles <name>.c with the host's C compiler if needed
     ctl.init(); status, tau = ctl.step(q, dq, ref, dref)    # numpy arrays (or sequences) of n values
     ctl.set_tracking_enabled(0, False)
+    ctl.set_position(0, 0.0); status, tau = ctl.step_counts(counts, ref, dref)   # with a sensors section
 
 The arrays are converted to the controller's real type (float32 for real: float): what runs is the
 generated C itself, bit for bit what a firmware build with the same compiler flags computes.
@@ -28,14 +29,16 @@ _CACHE = Path(tempfile.gettempdir()) / "syncgen-ctypes"
 class Controller:
     """One instance of a generated controller: a C state struct owned by this object."""
 
-    def __init__(self, lib: ctypes.CDLL, name: str, n: int, n_states: int, real: str):
-        self.name, self.n, self.n_states = name, n, n_states
+    def __init__(self, lib: ctypes.CDLL, name: str, n: int, n_states: int, real: str, sensors: bool = False):
+        self.name, self.n, self.n_states, self.sensors = name, n, n_states, sensors
         self._ct = ctypes.c_float if real == "float" else ctypes.c_double
         self.dtype = np.float32 if real == "float" else np.float64
         ct = self._ct
 
         class State(ctypes.Structure):
-            _fields_ = [("x", ct * n_states), ("started", ct * n_states), ("enabled", ct * n)]
+            _fields_ = [("x", ct * n_states), ("started", ct * n_states), ("enabled", ct * n)] + (
+                [("counts", ctypes.c_uint32 * n), ("travel", ctypes.c_int64 * n), ("home", ct * n),
+                 ("position", ct * n), ("velocity", ct * n), ("counting", ctypes.c_int)] if sensors else [])
 
         self._State = State
         self.state = State()
@@ -49,6 +52,14 @@ class Controller:
         self._enable = getattr(lib, f"{name}_set_tracking_enabled")
         self._enable.argtypes = [ctypes.POINTER(State), ctypes.c_int, ctypes.c_int]
         self._enable.restype = None
+        if sensors:
+            counts = np.ctypeslib.ndpointer(dtype=np.uint32, flags="C_CONTIGUOUS")
+            self._step_counts = getattr(lib, f"{name}_step_counts")
+            self._step_counts.argtypes = [ctypes.POINTER(State), counts, arr, arr, arr]
+            self._step_counts.restype = ctypes.c_int
+            self._set_position = getattr(lib, f"{name}_set_position")
+            self._set_position.argtypes = [ctypes.POINTER(State), ctypes.c_int, ct]
+            self._set_position.restype = None
         self._lib = lib
         self.init()
 
@@ -60,6 +71,20 @@ class Controller:
         tau = np.zeros(self.n, dtype=self.dtype)
         status = self._step(ctypes.byref(self.state), *args, tau)
         return int(status), tau
+
+    def step_counts(self, counts, ref, dref) -> tuple[int, np.ndarray]:
+        """One step from raw counter values (taken modulo 2^32, as a uint32_t)."""
+        raw = np.asarray(counts, dtype=np.int64).ravel()
+        if raw.size != self.n:
+            raise ValueError(f"{self.name}.step_counts: counts has {raw.size} values; expected {self.n}, one per axis")
+        c = np.ascontiguousarray(raw % (1 << 32), dtype=np.uint32)
+        args = [self._vector(arg, v) for arg, v in (("ref", ref), ("dref", dref))]
+        tau = np.zeros(self.n, dtype=self.dtype)
+        status = self._step_counts(ctypes.byref(self.state), c, *args, tau)
+        return int(status), tau
+
+    def set_position(self, axis: int, q: float) -> None:
+        self._set_position(ctypes.byref(self.state), int(axis), float(q))
 
     def _vector(self, arg: str, value) -> np.ndarray:
         """`value` as the C step's array of n reals; a caller's mistake raises TypeError/ValueError naming `arg`."""
@@ -78,7 +103,12 @@ class Controller:
 
     # the raw state, for tests that compare with the CasADi function
     def get_state(self) -> dict[str, np.ndarray]:
-        return {f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("x", "started", "enabled")}
+        out = {f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("x", "started", "enabled")}
+        if self.sensors:
+            out.update({f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("home", "position", "velocity")})
+            out.update(counts=np.array(self.state.counts, dtype=np.uint32), travel=np.array(self.state.travel),
+                       counting=int(self.state.counting))
+        return out
 
     def set_state(self, x, started, enabled) -> None:
         for field, value in (("x", x), ("started", started), ("enabled", enabled)):
@@ -103,4 +133,5 @@ def load(build_dir: str | Path, cc: str | None = None) -> Controller:
         tmp = lib_path.with_suffix(f".tmp{id(lib_path)}")
         compile_c([src], tmp, cc=cc, flags=STRICT + PORTABLE + ("-O2", "-fPIC", "-shared", f"-I{build_dir}"))
         tmp.replace(lib_path)
-    return Controller(ctypes.CDLL(str(lib_path)), name, n, nx, manifest["real"])
+    sensors = re.search(rf"\bint {name}_step_counts\(", header) is not None
+    return Controller(ctypes.CDLL(str(lib_path)), name, n, nx, manifest["real"], sensors)

@@ -54,7 +54,7 @@ class Footprint:
     command: str                  # compiler and optimization level used
     code: int                     # .text (code and constants) of the object file
     data: int                     # .data (initialized) + .bss (zeroed): 0, the controller has no globals
-    step_stack: int               # deepest stack of <name>_step through the file's functions
+    step_stack: int               # deepest stack of <name>_step (a sensors build: _step_counts) through the file
     stack_bounded: bool           # every frame on that chain is static (no alloca, no VLA)
     step_calls: tuple[str, ...]   # library functions the step calls (beside compiler run-time helpers)
     undefined: tuple[str, ...]    # every symbol the object needs from the libraries (arm-none-eabi-nm -u)
@@ -134,7 +134,8 @@ def measure(build_dir: str | Path, target: Target = CORTEX_M4F, opt: str = "-O2"
         section = {m.group(1): int(m.group(2)) for m in re.finditer(r"^(\.\S+)\s+(\d+)", sizes, re.M)}
         undefined = _run([target.nm, "-u", str(obj)])
         nodes, edges = _call_graph(obj.with_suffix(".ci").read_text())
-    stack, bounded, step_calls = _deepest(f"{name}_step", nodes, edges)
+    counts = f"int {name}_step_counts(" in (build_dir / f"{name}.h").read_text()
+    stack, bounded, step_calls = _deepest(f"{name}_step_counts" if counts else f"{name}_step", nodes, edges)
     code = sum(v for k, v in section.items() if k.startswith((".text", ".rodata")))
     data = sum(v for k, v in section.items() if k.startswith((".data", ".bss")))
     return Footprint(target=target.name, command=f"{target.cc} {opt}", code=code, data=data,
@@ -145,15 +146,24 @@ def measure(build_dir: str | Path, target: Target = CORTEX_M4F, opt: str = "-O2"
 STEP_CALLS = 100          # calls of the step (and of the reference) counted per measurement
 
 
-def _step_functions(name: str, upper: str) -> tuple[str, str]:
+def _step_functions(name: str, upper: str, counts: bool = False) -> tuple[str, str]:
     """The driver's preamble and functions for `<name>_step`: a reference wrapper that calls a
-    function doing nothing with the step's six arguments, and the same wrapper calling the step."""
+    function doing nothing with the step's six arguments, and the same wrapper calling the step.
+    With `counts` (a sensors build) the step is `<name>_step_counts`, fed counter values made from the
+    driver's q (1000 counts per unit) by both wrappers alike, so that the difference is the step's."""
     preamble = f'#include "{name}.h"\ntypedef {name}_real real_t;\n#define SG_T_N {upper}_N_AXES\n'
     args = "const real_t *q, const real_t *dq, const real_t *ref, const real_t *dref, real_t *tau"
-    functions = (f"static {name}_state sg_t_st;\nstatic void sg_t_setup(void) {{ {name}_init(&sg_t_st); }}\n"
-                 f"static int sg_t_ref({args}) {{ return sg_t_nothing6(&sg_t_st, q, dq, ref, dref, tau); }}\n"
-                 f"static int sg_t_step({args}) {{ return {name}_step(&sg_t_st, q, dq, ref, dref, tau); }}\n")
-    return preamble, functions
+    functions = f"static {name}_state sg_t_st;\nstatic void sg_t_setup(void) {{ {name}_init(&sg_t_st); }}\n"
+    if not counts:
+        return preamble, functions + (
+            f"static int sg_t_ref({args}) {{ return sg_t_nothing6(&sg_t_st, q, dq, ref, dref, tau); }}\n"
+            f"static int sg_t_step({args}) {{ return {name}_step(&sg_t_st, q, dq, ref, dref, tau); }}\n")
+    make = ("    uint32_t c[SG_T_N];\n    int i;\n    (void)dq;\n"
+            "    for (i = 0; i < SG_T_N; i++) { c[i] = (uint32_t)(int32_t)(q[i] * (real_t)1000); }\n")
+    return preamble, functions + (
+        f"static int sg_t_ref({args})\n{{\n{make}"
+        "    return sg_t_nothing6(&sg_t_st, (const real_t *)(const void *)c, dq, ref, dref, tau);\n}\n"
+        f"static int sg_t_step({args})\n{{\n{make}    return {name}_step_counts(&sg_t_st, c, ref, dref, tau);\n}}\n")
 
 
 @dataclass(frozen=True)
@@ -170,7 +180,8 @@ def step_timing(build_dir: str | Path, target: Target = CORTEX_M4F, opt: str = "
     and the cycles m4cycles estimates for the same executed instructions."""
     build_dir = Path(build_dir)
     name = json.loads((build_dir / "manifest.json").read_text())["name"]
-    preamble, functions = _step_functions(name, name.upper())
+    counts = f"int {name}_step_counts(" in (build_dir / f"{name}.h").read_text()
+    preamble, functions = _step_functions(name, name.upper(), counts)
     plan = [("sg_t_ref", STEP_CALLS), ("sg_t_step", STEP_CALLS)]
     with tempfile.TemporaryDirectory(prefix="syncgen-steptime-") as tmp:
         elf = qemu_count.build_elf(qemu_count.driver_source(preamble, functions, plan),

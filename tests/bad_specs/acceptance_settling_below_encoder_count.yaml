@@ -14,7 +14,8 @@ control:
   C: [250, 100, 250, 330]
   law: {type: linear, K: 6.5}
   observer_gain: 2500
+sensors: {counts_per_unit: 14016, estimator: {type: difference, bandwidth: 2000}}
 simulation:
+  duration: 1
   reference: {type: constant, value: [1, 0.001, 3, 4]}
-  sensors: {encoder_counts_per_rad: 14016}
 acceptance: {settling_time_max: 0.5}  # <- error

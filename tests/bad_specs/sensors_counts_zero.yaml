@@ -1,4 +1,4 @@
-# expect: simulation.sensors.encoder_counts_per_rad: must be > 0, got 0
+# expect: sensors.counts_per_unit: must be > 0, got 0
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4
@@ -13,8 +13,10 @@ control:
   C: [250, 100, 250, 330]
   law: {type: linear, K: 6.5}
   observer_gain: 2500
+sensors:
+  counts_per_unit: 0  # <- error
+  estimator: {type: difference, bandwidth: 2000}
 simulation:
   duration: 1
-  sensors: {encoder_counts_per_rad: 0}  # <- error
   reference: {type: constant, value: [1, 2, 3, 4]}
 acceptance: {settling_time_max: 1.5}

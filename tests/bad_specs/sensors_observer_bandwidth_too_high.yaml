@@ -1,4 +1,5 @@
-# expect: simulation.sensors.bandwidth: applies only to velocity: filtered_difference
+# expect: sensors.estimator.bandwidth: bandwidth x sample_time = 0.6 > 0.5
+# expect: the bandwidth must be <= 0.5 / sample_time = 5000 rad/s, got 6000
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4
@@ -13,8 +14,10 @@ control:
   C: [250, 100, 250, 330]
   law: {type: linear, K: 6.5}
   observer_gain: 2500
+sensors:
+  counts_per_unit: 14016
+  estimator: {type: observer, bandwidth: 6000}  # <- error
 simulation:
   duration: 1
-  sensors: {bandwidth: 2000}  # <- error
   reference: {type: constant, value: [1, 2, 3, 4]}
 acceptance: {settling_time_max: 1.5}

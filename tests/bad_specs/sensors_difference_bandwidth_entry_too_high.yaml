@@ -1,4 +1,4 @@
-# expect: simulation.sensors.velocity: must be one of exact, filtered_difference; got 'observer'
+# expect: sensors.estimator.bandwidth[2]: bandwidth x sample_time = 0.8 > 0.5: the difference estimator
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4
@@ -13,8 +13,12 @@ control:
   C: [250, 100, 250, 330]
   law: {type: linear, K: 6.5}
   observer_gain: 2500
+sensors:
+  counts_per_unit: 14016
+  estimator:
+    type: difference
+    bandwidth: [2000, 2000, 8000, 2000]  # <- error
 simulation:
   duration: 1
-  sensors: {velocity: observer}  # <- error
   reference: {type: constant, value: [1, 2, 3, 4]}
 acceptance: {settling_time_max: 1.5}

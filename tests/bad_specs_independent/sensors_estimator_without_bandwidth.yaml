@@ -1,5 +1,5 @@
-# path: simulation.sensors.bandwidth @ 16
-# bandwidth only applies with velocity: filtered_difference
+# path: sensors.estimator.bandwidth @ 17
+# the estimator's bandwidth has no default: it is the design choice of the velocity estimate
 syncgen: 1
 name: bad_sim
 sample_time: 1.0e-4
@@ -12,5 +12,6 @@ control:
   C: [60, 60]
   law: {type: linear, K: 20}
   observer_gain: 2000
-simulation:
-  sensors: {encoder_counts_per_rad: 14016, bandwidth: 2000}
+sensors:
+  counts_per_unit: 14016
+  estimator: {type: difference}

@@ -1,0 +1,158 @@
+"""verify's equivalence checks: the compiled C step against the CasADi function, on random states and inputs
+and along a closed-loop trajectory; with sensors also <name>_step_counts against the count path.
+
+Each output must lie within its rounding-error bound in the spec's real type, propagated through the
+design's graph (roundoff.py): a fixed relative tolerance cannot serve, since the observers' states and
+the synchronization errors are small differences of large terms.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ..synthesis.law import Design
+from ..toolchain import ccontroller
+from ..toolchain.cc import find_cc
+from . import roundoff
+from .result import Check
+
+EQUIVALENCE_SAMPLES = 200
+TRAJECTORY_STEPS = 3000
+
+
+def _against_bound(d: Design, rows: list[tuple], got: list[np.ndarray], ok: list[bool],
+                   counts: bool = False) -> tuple[float, float]:
+    """The C step's outputs `got` against d.step (d.step_counts with `counts`) at the same inputs `rows`:
+    (worst difference / its rounding-error bound, largest difference relative to max(|value|, 1)). A step
+    that refused its inputs (ok False) is an infinite difference."""
+    fun = d.step_counts if counts else d.step
+    args = [np.array([r[j] for r in rows], dtype=float) for j in range(len(rows[0]))]
+    _, bounds = roundoff.bounds(fun, args, d.spec.real)
+    bound = np.hstack(bounds)
+    want = np.hstack([np.array(v).T for v in fun.map(len(rows))(*[a.T for a in args])])  # CasADi's values
+    refused = ~np.array(ok)[:, None]
+    diff = np.where(refused, np.inf, np.abs(np.array(got, dtype=float) - want))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = np.where(diff == 0, 0.0, diff / bound)
+    ratio = np.where(refused, np.inf, ratio)
+    return float(np.max(ratio)), float(np.max(diff / np.maximum(np.abs(want), 1.0)))
+
+
+def _equivalence_check(name: str, d: Design, rows, got, ok, what: str, counts: bool = False) -> Check:
+    worst, rel = _against_bound(d, rows, got, ok, counts)
+    return Check(name, worst, "<= 1", worst <= 1.0, "",
+                 f"worst difference / its {d.spec.real} rounding-error bound over {what} (largest relative "
+                 f"difference {rel:.2g})")
+
+
+def _trajectory_equivalence(d: Design, ctl) -> Check:
+    """The C step against the CasADi function along a closed-loop trajectory (exact nominal plant)."""
+    spec = d.spec
+    n, ts = spec.n, spec.sample_time
+    a = np.array([ax.inertia for ax in spec.axes])
+    r = spec.simulation.reference
+    ref = (np.array(r.offset) + np.array(r.value) * np.sin(np.array(r.phase))) if r.type == "sine" \
+        else np.array(r.value)
+    ctl.init()
+    q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
+    ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
+    rows, got, ok = [], [], []
+    as_c = lambda v: np.asarray(v, dtype=ctl.dtype)     # noqa: E731  what the C step receives (exact in its type)
+    nl = d.n_law_states
+    for _ in range(TRAJECTORY_STEPS):
+        st = ctl.get_state()
+        if d.step_counts is None:
+            status, tau = ctl.step(q, w, ref, np.zeros(n))
+            rows.append((st["x"], st["started"], st["enabled"], as_c(q), as_c(w), as_c(ref), np.zeros(n)))
+            got.append(np.concatenate([tau, ctl.get_state()["x"][:nl]]))
+        else:                             # the count path, fed the encoder's counts of q
+            counts = np.floor(q * np.array(spec.sensors.counts_per_unit) + 0.5).astype(np.int64)
+            y, dy = _count_inputs(d, st, counts)
+            status, tau = ctl.step_counts(counts, ref, np.zeros(n))
+            rows.append((st["x"], st["started"], st["enabled"], y, dy, as_c(ref), np.zeros(n)))
+            got.append(np.concatenate([tau, ctl.get_state()["x"]]))
+        ok.append(status == 0)
+        acc = tau.astype(float) / a
+        q, w = q + ts * w + 0.5 * ts * ts * acc, w + ts * acc
+        if spec.real == "float":
+            q, w = q.astype(np.float32).astype(float), w.astype(np.float32).astype(float)
+    return _equivalence_check("equivalence.trajectory", d, rows, got, ok,
+                              f"{TRAJECTORY_STEPS} closed-loop steps from rest"
+                              + (" through step_counts, fed the encoder's counts" if d.step_counts is not None else ""),
+                              counts=d.step_counts is not None)
+
+
+def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray]:
+    """The y and dy that <name>_step_counts computes from `counts` in state `st`, in its real type (the
+    modular difference, direction, travel and home as controller.c.j2 does them)."""
+    sn, real = d.spec.sensors, np.float32 if d.spec.real == "float" else np.float64
+    y, dy = np.zeros(d.spec.n), np.zeros(d.spec.n)
+    for i in range(d.spec.n):
+        mask, half = (1 << sn.counter_bits[i]) - 1, 1 << (sn.counter_bits[i] - 1)
+        c, last = int(counts[i]) % (1 << 32), int(st["counts"][i])
+        u = ((c - last) if sn.direction[i] > 0 else (last - c)) & mask
+        moved = (u if u < half else -(mask - u) - 1) if st["counting"] else 0
+        count = real(1.0 / sn.counts_per_unit[i])
+        dy[i] = real(moved) * count
+        y[i] = real(st["home"][i]) + real(real(int(st["travel"][i]) + moved) * count)
+    return y, dy
+
+
+def equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
+    """The compiled C step against the CasADi function on random states and inputs."""
+    ctl = ccontroller.load(build_dir, cc=find_cc())
+    rng = np.random.default_rng(seed)
+    n, nx = d.spec.n, d.n_states
+    rows, got, ok = [], [], []
+    for _ in range(EQUIVALENCE_SAMPLES):
+        x = rng.normal(0, 10, nx)
+        started = rng.integers(0, 2, nx).astype(float)
+        en = (rng.random(n) < 0.85).astype(float)
+        q, dq, ref, dref = (rng.normal(0, s, n) for s in (2.0, 5.0, 2.0, 5.0))
+        if d.is_task:      # inside the domain, where the step computes (elsewhere it returns status 2)
+            q = np.array([rng.uniform(lo, hi) if np.isfinite(lo) and np.isfinite(hi) else v
+                          for (lo, hi), v in zip(d.spec.task.domain, q)])
+        if d.spec.real == "float":
+            x, q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (x, q, dq, ref, dref))
+        ctl.set_state(x, started, en)
+        status, tau_c = ctl.step(q, dq, ref, dref)
+        nl = d.n_law_states
+        rows.append((x[:nl], started[:nl], en, q, dq, ref, dref))
+        got.append(np.concatenate([tau_c, ctl.get_state()["x"][:nl]]))
+        ok.append(status == 0)
+    out = [_equivalence_check("equivalence.random_inputs", d, rows, got, ok,
+                              f"{EQUIVALENCE_SAMPLES} random states and inputs")]
+    if d.step_counts is not None:
+        out.append(_random_counts(d, ctl, rng))
+    return out + [_trajectory_equivalence(d, ctl)]
+
+
+def _random_counts(d: Design, ctl, rng) -> Check:
+    """step_counts against the CasADi count path on random states, counter values and moves (wrapping)."""
+    n, nx = d.spec.n, d.n_states
+    rows, got, ok = [], [], []
+    for _ in range(EQUIVALENCE_SAMPLES):
+        x = rng.normal(0, 10, nx)
+        started = rng.integers(0, 2, nx).astype(float)
+        en = (rng.random(n) < 0.85).astype(float)
+        ref, dref = rng.normal(0, 2.0, n), rng.normal(0, 5.0, n)
+        if d.spec.real == "float":
+            x, ref, dref = (v.astype(np.float32).astype(float) for v in (x, ref, dref))
+        ctl.set_state(x, started, en)
+        last = rng.integers(0, 1 << 32, n)
+        for i in range(n):
+            ctl.state.counts[i] = int(last[i])
+            ctl.state.travel[i] = int(rng.integers(-10 ** 6, 10 ** 6))
+            ctl.state.home[i] = float(rng.normal(0, 1.0))
+        ctl.state.counting = 1
+        counts = last + rng.integers(-2000, 2000, n)
+        st = ctl.get_state()
+        y, dy = _count_inputs(d, st, counts)
+        status, tau_c = ctl.step_counts(counts, ref, dref)
+        rows.append((x, started, en, y, dy, ref, dref))
+        got.append(np.concatenate([tau_c, ctl.get_state()["x"]]))
+        ok.append(status == 0)
+    return _equivalence_check("equivalence.counts_random", d, rows, got, ok,
+                              f"{EQUIVALENCE_SAMPLES} random states, counter values and moves", counts=True)
