@@ -5,8 +5,10 @@
 The paper's rig (a copy of specs/paper4_coupled_error.yaml at sample_time 2.857142857142857e-05,
 35 kHz, written to a temporary folder) is built as an FMU and driven through FMPy's low-level
 FMU2Slave by a double-integrator plant per axis (the spec's simulated inertias and loads), the
-torque held over each communication step. The same loop runs syncgen.load's ctypes controller
-stepped k = step / Ts times per communication step on the same inputs. Printed: the controller
+torque held over each communication step; the rig's spec reads encoder counts (its `sensors` section), so
+the plant's positions reach the FMU as 32-bit counter values (`counts.<axis>`, the plant's position in
+counts rounded). The same loop runs syncgen.load's ctypes controller (`step_counts`) stepped k = step /
+Ts times per communication step on the same inputs. Printed: the controller
 steps the FMU counted (its `steps` output) and those the loop asked for, how many communication
 steps' torques differ from the native ones in any bit, the loop's final error, and the problems
 fmpy.validation.validate_fmu reports for the FMU of every spec in specs/. Not a timed test.
@@ -56,6 +58,14 @@ class Plant:
         self.load = np.array(plant.load, dtype=float)
         self.q, self.v = np.zeros(spec.n), np.zeros(spec.n)
 
+    def counts(self, spec) -> np.ndarray:
+        """The encoders' 32-bit counter values of the plant's position (or None without sensors)."""
+        if spec.sensors is None:
+            return None
+        with np.errstate(invalid="ignore"):
+            c = np.floor(self.q * np.array(spec.sensors.counts_per_unit) + 0.5)
+        return np.where(np.isfinite(c), c, 0).astype(np.int64) % (1 << 32)
+
     def hold(self, tau, h):
         with np.errstate(over="ignore", invalid="ignore"):       # an unstable loop runs to inf: shown
             acc = (np.asarray(tau, dtype=float) - self.load) / self.a
@@ -66,7 +76,9 @@ def run_fmu(spec, path: Path, ref, h: float, n_comm: int):
     md = read_model_description(str(path))
     s = FMU2Slave(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier=spec.name, instanceName="rig")
     vr = {v.name: v.valueReference for v in md.modelVariables}
-    ins = [vr[f"{k}.{ax.name}"] for k in ("q", "dq", "ref", "dref") for ax in spec.axes]
+    kinds = ("ref", "dref") if spec.sensors else ("q", "dq", "ref", "dref")
+    ins = [vr[f"{k}.{ax.name}"] for k in kinds for ax in spec.axes]
+    counts_vr = [vr[f"counts.{ax.name}"] for ax in spec.axes] if spec.sensors else []
     tau_vr = [vr[f"tau.{ax.name}"] for ax in spec.axes]
     s.instantiate()
     s.setupExperiment(startTime=0.0)
@@ -75,7 +87,11 @@ def run_fmu(spec, path: Path, ref, h: float, n_comm: int):
     plant, out = Plant(spec), []
     start = time.perf_counter()
     for i in range(n_comm):
-        s.setReal(ins, list(plant.q) + list(plant.v) + list(ref) + [0.0] * spec.n)
+        if spec.sensors:
+            s.setInteger(counts_vr, [int(c) - (1 << 32) if c >= 1 << 31 else int(c) for c in plant.counts(spec)])
+            s.setReal(ins, list(ref) + [0.0] * spec.n)
+        else:
+            s.setReal(ins, list(plant.q) + list(plant.v) + list(ref) + [0.0] * spec.n)
         s.doStep(currentCommunicationPoint=i * h, communicationStepSize=h)   # time from the integer i
         tau = np.array(s.getReal(tau_vr))
         out.append((s.getInteger([vr["status"]])[0], tau))
@@ -91,8 +107,12 @@ def run_native(spec, folder: Path, ref, h: float, n_comm: int, k: int):
     ctl = syncgen.load(folder)
     plant, out = Plant(spec), []
     for _ in range(n_comm):
+        counts = plant.counts(spec)
         for _ in range(k):
-            status, tau = ctl.step(plant.q, plant.v, ref, np.zeros(spec.n))
+            if counts is None:
+                status, tau = ctl.step(plant.q, plant.v, ref, np.zeros(spec.n))
+            else:
+                status, tau = ctl.step_counts(counts, ref, np.zeros(spec.n))
         out.append((status, tau.astype(np.float64)))
         plant.hold(tau, h)
     return out

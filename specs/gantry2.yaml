@@ -2,12 +2,14 @@ syncgen: 1
 name: gantry2
 description: >
   A gantry: two linear motors drive one beam. Coupled error with H2 keeps the beam square
-  (e1 - e2 -> 0) while both ends track. Linear axes: m, m/s, N, kg.
+  (e1 - e2 -> 0) while both ends track. Linear axes: m, m/s, N, kg; 1 um linear scales.
 sample_time: 1.0e-4                           # 10 kHz
 axes:
   - {name: left, motion: linear, inertia: 12.0, torque_limit: 800}    # kg (moving mass share), N
   - {name: right, motion: linear, inertia: 12.0, torque_limit: 800}
-disturbance_observer: {gain: 800}
+# a 1 um linear scale on each motor, read as a 32-bit counter; the observer estimates velocity and the
+# disturbance (the beam's load, friction) from the counts and the applied force, in place of a DOB
+sensors: {counts_per_unit: 1.0e6, counter_bits: 32, estimator: {type: observer, bandwidth: 300}}
 coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
 control:
   C: [40, 40]

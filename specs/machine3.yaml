@@ -8,7 +8,10 @@ axes:
   - {name: s1, inertia: 2.0e-3, torque_limit: 3.0}
   - {name: s2, inertia: 2.5e-3, torque_limit: 3.0}
   - {name: s3, inertia: 2.0e-3, torque_limit: 3.0}
-disturbance_observer: {gain: 1500}
+# 17-bit encoders on the spindles (131072 counts/rev, direct drive). The observer's bandwidth trades
+# tracking for ripple: at 300 rad/s the sine is tracked to 2.5e-4 rad (ripple 0.04 N m p-p), at 600 to
+# 9e-5 rad (0.11 N m, 3.7% of the limit), at 1000 to 4.6e-5 rad (0.24 N m)
+sensors: {counts_per_rev: 131072, counter_bits: 32, estimator: {type: observer, bandwidth: 600}}
 coupling: {mode: coupled_error, matrix: common_difference, alpha: 0.5}
 control:
   C: [60, 60, 60]

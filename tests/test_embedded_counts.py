@@ -135,10 +135,10 @@ def runs(counts_build, tmp_path_factory):
 
 def test_counts_are_uint32_and_wrap_the_16_bit_counter_on_the_target(runs):
     arm, _ = runs
-    assert arm["sizes"] == [4, 8], f"sizeof counts[0], travel[0] on the Cortex-M4F: {arm['sizes']}"
+    assert arm["sizes"] == [4, 4], f"sizeof counts[0], travel_hi[0] on the Cortex-M4F: {arm['sizes']}"
     assert np.all(arm["counts"] <= 0xFFFF), "a 16-bit counter's value above 0xFFFF"
     assert arm["counts"][0].tolist() == list(COUNTER_START), f"counter values at start {arm['counts'][0]}"
-    # the counter wrapped several times on every axis, and the 64-bit travel is the exact count moved
+    # the counter wrapped several times on every axis, and the travel (two words) is the exact count moved
     assert min(arm["wraps"]) >= 2, f"counter wraps per axis: {arm['wraps']}"
     assert np.array_equal(arm["travel"], arm["moved"]), (arm["travel"], arm["moved"])
     expect = np.round(np.array(MOVE) * CPU)

@@ -1,7 +1,13 @@
 """The controller as an FMI 2.0 co-simulation FMU (syncgen/emit/fmu.py), checked with FMPy: a valid
 model description for every example spec, closed loop through FMPy's FMU2Slave against the ctypes
 controller bit for bit, the binary rebuilt from the FMU's own sources, refused step sizes, the
-instance life cycle and two interleaved instances."""
+instance life cycle and two interleaved instances.
+
+Two interfaces: a spec without sensors takes q and dq (`plain`: paper4_coupled_control); one with
+sensors (`rig`: paper4_coupled_error, the main example) takes the raw encoder counter values
+(Integer counts.<axis>, homed through the home.<axis> parameters) and wraps <name>_step_counts. The
+closed-loop helpers drive either: for a sensors build the plant's position is quantized into counts
+from a counter value just below the wrap, and the native controller is homed with set_position."""
 
 from __future__ import annotations
 
@@ -56,7 +62,14 @@ def build_fmu(spec_path: Path, tmp: Path, spec=None) -> Built:
 
 @pytest.fixture(scope="module")
 def rig(tmp_path_factory) -> Built:
+    """The main example: sensors (32-bit counters, observer), so counts in."""
     return build_fmu(ROOT / "specs" / "paper4_coupled_error.yaml", tmp_path_factory.mktemp("rig"))
+
+
+@pytest.fixture(scope="module")
+def plain(tmp_path_factory) -> Built:
+    """A spec without sensors: q and dq in."""
+    return build_fmu(ROOT / "specs" / "paper4_coupled_control.yaml", tmp_path_factory.mktemp("plain"))
 
 
 class Log:
@@ -76,13 +89,41 @@ class Log:
         self.messages.append((status, message.decode()))
 
 
-def slave(b: Built, name="a", log: Log | None = None) -> FMU2Slave:
+def sensors(b: Built) -> bool:
+    return b.spec.sensors is not None
+
+
+def homes(spec) -> np.ndarray:
+    """The tests' homing positions of a sensors build (where the plant starts): a few hundredths, per axis."""
+    return 0.03 * np.arange(1, spec.n + 1)
+
+
+def first_counts(spec) -> list[int]:
+    """The counter values at the start: just below each counter's wrap, which the axes then move through."""
+    return [(1 << bits) - 37 - 5 * i for i, bits in enumerate(spec.sensors.counter_bits)]
+
+
+def int32(u: int) -> int:
+    """A counter value (modulo 2^32) as the FMU's Integer: its two's-complement int32."""
+    u %= 1 << 32
+    return u - (1 << 32) if u >= 1 << 31 else u
+
+
+def initialize(b: Built, s: FMU2Slave, home=None):
+    """setupExperiment, the initialization mode and, for a sensors build, the home parameters set in it
+    (`home`: default homes(spec); False: left at their start)."""
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    if sensors(b) and home is not False:
+        s.setReal(axis_vrs(b, "home"), list(homes(b.spec) if home is None else home))
+    s.exitInitializationMode()
+
+
+def slave(b: Built, name="a", log: Log | None = None, home=None) -> FMU2Slave:
     s = FMU2Slave(guid=b.md.guid, unzipDirectory=str(b.unzip), modelIdentifier=b.md.coSimulation.modelIdentifier,
                   instanceName=name)
     s.instantiate(callbacks=log.callbacks if log else None)
-    s.setupExperiment(startTime=0.0)
-    s.enterInitializationMode()
-    s.exitInitializationMode()
+    initialize(b, s, home)
     return s
 
 
@@ -96,17 +137,46 @@ def axis_vrs(b: Built, kind: str) -> list[int]:
 
 
 class Plant:
-    """A double integrator per axis, a q'' = tau + load, exact under a torque held over h."""
+    """A double integrator per axis, a q'' = tau + load, exact under a torque held over h. For a sensors
+    build it starts at homes(spec) and its encoders read first_counts(spec) there; counts() quantizes
+    the position to the nearest count, in the counter's direction, modulo 2^counter_bits."""
 
-    def __init__(self, spec, scale=1.1):
+    def __init__(self, b: Built, scale=1.1):
+        spec = b.spec
         self.a = np.array([ax.inertia for ax in spec.axes]) * scale
         self.load = 0.01 * np.cos(np.arange(spec.n))
-        self.q = np.zeros(spec.n)
+        self.sensors = spec.sensors
+        self.q0 = homes(spec) if sensors(b) else np.zeros(spec.n)
+        self.c0 = first_counts(spec) if sensors(b) else None
+        self.q = self.q0.copy()
         self.v = np.zeros(spec.n)
 
     def hold(self, tau, h):
         acc = (np.asarray(tau, dtype=float) + self.load) / self.a
         self.q, self.v = self.q + h * self.v + 0.5 * h * h * acc, self.v + h * acc
+
+    def counts(self) -> list[int]:
+        """The raw counter values (0 .. 2^bits - 1) of the current position."""
+        sen = self.sensors
+        return [(c0 + d * int(np.floor((q - q0) * cpu + 0.5))) % (1 << bits) for q, q0, c0, cpu, bits, d
+                in zip(self.q, self.q0, self.c0, sen.counts_per_unit, sen.counter_bits, sen.direction)]
+
+
+def feed(b: Built, s: FMU2Slave, plant: Plant, ref):
+    """The FMU's inputs at a communication point: q and dq, or the counter values; ref, dref = 0."""
+    n = b.spec.n
+    if sensors(b):
+        s.setInteger(axis_vrs(b, "counts"), [int32(c) for c in plant.counts()])
+        s.setReal(axis_vrs(b, "ref") + axis_vrs(b, "dref"), list(ref) + [0.0] * n)
+    else:
+        s.setReal(sum((axis_vrs(b, kind) for kind in ("q", "dq", "ref", "dref")), []),
+                  list(plant.q) + list(plant.v) + list(ref) + [0.0] * n)
+
+
+def outputs(b: Built, s: FMU2Slave) -> tuple[int, np.ndarray, np.ndarray]:
+    """status, tau and (sensors) the estimated position then velocity, of the last step."""
+    est = np.array(s.getReal(axis_vrs(b, "position") + axis_vrs(b, "velocity")) if sensors(b) else [])
+    return s.getInteger([refs(b)["status"]])[0], np.array(s.getReal(axis_vrs(b, "tau"))), est
 
 
 def reference(spec, offset=0.0) -> np.ndarray:
@@ -117,41 +187,47 @@ def run_fmu(b: Built, s: FMU2Slave, ref, k: int, n_comm: int, lost_at=None, star
     """Closed loop through the FMU: n_comm communication steps of k sample times, plant held over each.
     `lost_at`: (communication step, axis) from which that axis's tracking is off."""
     h = k * b.spec.sample_time
-    plant, out = Plant(b.spec), []
-    q_vr, dq_vr, ref_vr, dref_vr, tau_vr = (axis_vrs(b, kind) for kind in ("q", "dq", "ref", "dref", "tau"))
+    plant, out = Plant(b), []
     tracking_vr = axis_vrs(b, "tracking")
-    status_vr = refs(b)["status"]
     for i in range(n_comm):
-        s.setReal(q_vr + dq_vr + ref_vr + dref_vr, list(plant.q) + list(plant.v) + list(ref) + [0.0] * b.spec.n)
+        feed(b, s, plant, ref)
         if lost_at is not None:
             s.setBoolean([tracking_vr[lost_at[1]]], [i < lost_at[0]])
         s.doStep(currentCommunicationPoint=(start + i) * h, communicationStepSize=h)
-        tau = np.array(s.getReal(tau_vr))
-        out.append((s.getInteger([status_vr])[0], tau))
-        plant.hold(tau, h)
+        out.append(outputs(b, s))
+        plant.hold(out[-1][1], h)
     return out
 
 
-def run_native(b: Built, ref, k: int, n_comm: int, lost_at=None) -> list[tuple[int, np.ndarray]]:
-    """The same loop with syncgen.load's controller stepped k times per communication step."""
+def run_native(b: Built, ref, k: int, n_comm: int, lost_at=None) -> list[tuple[int, np.ndarray, np.ndarray]]:
+    """The same loop with syncgen.load's controller stepped k times per communication step: step on q and
+    dq, or (sensors) homed with set_position and step_counts on the plant's counter values, held."""
     ctl = syncgen.load(b.build)
     h = k * b.spec.sample_time
-    plant, out = Plant(b.spec), []
+    plant, out = Plant(b), []
+    dref = np.zeros(b.spec.n)
+    if sensors(b):
+        for axis, q in enumerate(plant.q0):
+            ctl.set_position(axis, q)
     for i in range(n_comm):
         if lost_at is not None:
             ctl.set_tracking_enabled(lost_at[1], i < lost_at[0])
+        counts = plant.counts() if sensors(b) else None
         for _ in range(k):
-            status, tau = ctl.step(plant.q, plant.v, ref, np.zeros(b.spec.n))
-        out.append((status, tau.astype(np.float64)))      # float -> double is exact
+            status, tau = ctl.step_counts(counts, ref, dref) if sensors(b) else ctl.step(plant.q, plant.v, ref, dref)
+        state = ctl.get_state()
+        est = np.concatenate([state["position"], state["velocity"]]) if sensors(b) else np.zeros(0)
+        out.append((status, tau.astype(np.float64), est.astype(np.float64)))      # float -> double is exact
         plant.hold(tau.astype(np.float64), h)
     return out
 
 
 def assert_bitwise(a, b):
     assert len(a) == len(b)
-    for i, ((sa, ta), (sb, tb)) in enumerate(zip(a, b)):
+    for i, ((sa, ta, ea), (sb, tb, eb)) in enumerate(zip(a, b)):
         assert sa == sb, f"status differs at communication step {i}"
         assert np.array_equal(ta.view(np.uint64), tb.view(np.uint64)), f"torques differ at communication step {i}"
+        assert np.array_equal(ea.view(np.uint64), eb.view(np.uint64)), f"estimates differ at communication step {i}"
 
 
 # --- the model description ---------------------------------------------------------------------
@@ -165,12 +241,28 @@ def test_validate_fmu_reports_no_problem_for_every_example_spec(spec_path, tmp_p
     assert md.fmiVersion == "2.0" and md.coSimulation.canHandleVariableCommunicationStepSize
     assert float(md.defaultExperiment.stepSize) == b.spec.sample_time
     names = {v.name: v for v in md.modelVariables}
+    vrs = [v.valueReference for v in md.modelVariables]
+    assert len(set(vrs)) == len(vrs) == 6 * b.spec.n + 2 + (2 * b.spec.n if sensors(b) else 0)
+    vr = fmu_mod.value_references(b.spec.n, sensors(b))
     for ax in b.spec.axes:
-        assert names[f"q.{ax.name}"].unit == ax.position_unit
-        assert names[f"dq.{ax.name}"].unit == ax.velocity_unit
+        if sensors(b):       # counts in, homed by a parameter, estimates out; no q, dq
+            assert f"q.{ax.name}" not in names and f"dq.{ax.name}" not in names
+            assert (names[f"counts.{ax.name}"].type, names[f"counts.{ax.name}"].causality) == ("Integer", "input")
+            home = names[f"home.{ax.name}"]
+            assert (home.type, home.causality, home.variability, home.unit) == ("Real", "parameter", "fixed",
+                                                                               ax.position_unit)
+            assert names[f"position.{ax.name}"].unit == ax.position_unit
+            assert names[f"velocity.{ax.name}"].unit == ax.velocity_unit
+            assert {names[f"{k}.{ax.name}"].causality for k in ("position", "velocity")} == {"output"}
+        else:
+            assert names[f"q.{ax.name}"].unit == ax.position_unit
+            assert names[f"dq.{ax.name}"].unit == ax.velocity_unit
+            assert not any(nm.split(".")[0] in ("counts", "home", "position", "velocity") for nm in names)
         assert names[f"tau.{ax.name}"].unit == ax.effort_unit and names[f"tau.{ax.name}"].causality == "output"
         assert names[f"tracking.{ax.name}"].type == "Boolean"
     assert names["status"].type == "Integer" and names["steps"].causality == "output"
+    assert names["status"].valueReference == vr["status"] and names["steps"].valueReference == vr["steps"]
+    assert axis_vrs(b, "tau") == [vr["tau"] + i for i in range(b.spec.n)]
     assert len(axis_vrs(b, "ref")) == len(axis_vrs(b, "dref")) == b.spec.n
     with zipfile.ZipFile(b.fmu) as zf:     # the controller's own bytes, unchanged
         files = render(b.d)
@@ -179,17 +271,23 @@ def test_validate_fmu_reports_no_problem_for_every_example_spec(spec_path, tmp_p
         assert f"binaries/linux64/{b.spec.name}.so" in zf.namelist()
 
 
-def test_linear_axes_declare_metres_and_newtons(rig):
-    spec = rig.spec
+@pytest.mark.parametrize("which", ["plain", "rig"])
+def test_linear_axes_declare_metres_and_newtons(which, request):
+    b = request.getfixturevalue(which)
+    spec = b.spec
     axes = tuple(dataclasses.replace(ax, motion="linear") if i % 2 else ax for i, ax in enumerate(spec.axes))
-    d = dataclasses.replace(rig.d, spec=dataclasses.replace(spec, axes=axes))
-    content = fmu_mod.fmu_files(d, render(rig.d))
+    d = dataclasses.replace(b.d, spec=dataclasses.replace(spec, axes=axes))
+    content = fmu_mod.fmu_files(d, render(b.d))
     md = read_model_description(io.BytesIO(fmu_mod.zip_bytes(content)))
     units = {u.name for u in md.unitDefinitions}
     assert units == {"rad", "rad/s", "N m", "m", "m/s", "N"}
     names = {v.name: v.unit for v in md.modelVariables}
-    assert names[f"q.{axes[1].name}"] == "m" and names[f"tau.{axes[1].name}"] == "N"
-    assert names[f"q.{axes[0].name}"] == "rad" and names[f"tau.{axes[0].name}"] == "N m"
+    position, velocity = ("home", "velocity") if sensors(b) else ("q", "dq")
+    assert names[f"{position}.{axes[1].name}"] == "m" and names[f"tau.{axes[1].name}"] == "N"
+    assert names[f"{velocity}.{axes[1].name}"] == "m/s"
+    assert names[f"{position}.{axes[0].name}"] == "rad" and names[f"tau.{axes[0].name}"] == "N m"
+    if sensors(b):
+        assert names[f"position.{axes[1].name}"] == "m" and names[f"position.{axes[0].name}"] == "rad"
 
 
 def test_task_modes_name_the_reference_after_the_task_coordinates(tmp_path):
@@ -210,21 +308,42 @@ def test_task_modes_name_the_reference_after_the_task_coordinates(tmp_path):
     assert units["dref.tilt"] == "mrad/s" and units[f"q.{spec.axes[0].name}"] == spec.axes[0].position_unit
 
 
-def test_the_fmu_is_reproducible_and_its_guid_follows_the_controller(rig, tmp_path):
-    files = render(rig.d)
-    assert fmu_mod.package_fmu(rig.d, files) == rig.fmu.read_bytes()     # no timestamp, no temporary path
+def test_the_fmu_is_reproducible_and_its_guid_follows_the_controller(rig, plain, tmp_path):
+    for b in (rig, plain):
+        files = render(b.d)
+        assert fmu_mod.package_fmu(b.d, files) == b.fmu.read_bytes()     # no timestamp, no temporary path
     other = syncgen.design(syncgen.load_spec(ROOT / "specs" / "paper4_sync.yaml"))
-    assert fmu_mod.guid(other, render(other)) != rig.md.guid
+    assert len({fmu_mod.guid(other, render(other)), rig.md.guid, plain.md.guid}) == 3
+
+
+def test_the_home_parameters_start_at_the_specs_initial_position(rig):
+    spec = dataclasses.replace(rig.spec, simulation=dataclasses.replace(rig.spec.simulation,
+                                                                         initial_position=(0.5, -1.25, 1e-5, 3.0)))
+    d = dataclasses.replace(rig.d, spec=spec)
+    md = read_model_description(io.BytesIO(fmu_mod.zip_bytes(fmu_mod.fmu_files(d, render(rig.d)))))
+    starts = {v.name: v.start for v in md.modelVariables}
+    assert [float(starts[f"home.{ax.name}"]) for ax in spec.axes] == [0.5, -1.25, 1e-5, 3.0]
+    assert rig.spec.simulation.initial_position in ((), (0.0,) * rig.spec.n)                  # the rig: none given
+    assert [float(v.start) for v in rig.md.modelVariables if v.name.startswith("home.")] == [0.0] * rig.spec.n
+    wrapper = fmu_mod.fmu_files(d, render(rig.d))[f"sources/{spec.name}_fmu.c"].decode()
+    assert "home_start[FMU_N] = { 0.5, -1.25, 1e-05, 3.0 }" in wrapper
 
 
 @pytest.mark.parametrize("cc", ["gcc", "clang"])
-def test_the_wrapper_compiles_warning_free(rig, cc, tmp_path):
+@pytest.mark.parametrize("spec_name", ["paper4_coupled_error", "paper4_finite_time", "paper4_coupled_control"])
+def test_the_wrapper_compiles_warning_free(spec_name, cc, tmp_path):
+    """Sensors (double; float with 16-bit counters) and without: each variant of the wrapper, strict."""
     if shutil.which(cc) is None:
         pytest.fail(f"{cc} is not installed: run the README's set-up command")
-    src = rig.unzip / "sources"
+    d = syncgen.design(syncgen.load_spec(ROOT / "specs" / f"{spec_name}.yaml"))
+    src = tmp_path / "sources"
+    src.mkdir()
+    for path, data in fmu_mod.fmu_files(d, render(d)).items():
+        if path.startswith("sources/"):
+            (src / path.removeprefix("sources/")).write_bytes(data)
     proc = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Wpedantic", "-Werror", "-Wconversion", "-Wshadow",
-                           "-fPIC", "-shared", "-O2", f"-I{src}", str(src / f"{rig.spec.name}.c"),
-                           str(src / f"{rig.spec.name}_fmu.c"), "-o", str(tmp_path / "x.so"), "-lm"],
+                           "-fPIC", "-shared", "-O2", f"-I{src}", str(src / f"{spec_name}.c"),
+                           str(src / f"{spec_name}_fmu.c"), "-o", str(tmp_path / "x.so"), "-lm"],
                           capture_output=True, text=True)
     assert proc.returncode == 0 and not proc.stderr, proc.stderr
 
@@ -235,8 +354,12 @@ def test_the_wrapper_compiles_warning_free(rig, cc, tmp_path):
 def test_closed_loop_through_fmpy_equals_the_native_controller_bit_for_bit(spec_name, tmp_path):
     """Double and float alike: the FMU converts each double input to the real type as numpy does
     (round to nearest) and each result back exactly, and both binaries are compiled with the same
-    flags (no contraction), so even a float spec matches bit for bit."""
+    flags (no contraction), so even a float spec matches bit for bit. paper4_coupled_control takes q
+    and dq; paper4_coupled_error (32-bit counters) and paper4_finite_time (float, 16-bit) take counts:
+    homed through home.<axis> / set_position, starting just below the counter's wrap (32-bit: Integers
+    that are negative, then small), estimates compared too."""
     b = build_fmu(ROOT / "specs" / f"{spec_name}.yaml", tmp_path)
+    assert sensors(b) == (spec_name != "paper4_coupled_control")
     ref, k, n_comm = reference(b.spec), 7, 120
     s = slave(b)
     got = run_fmu(b, s, ref, k, n_comm, lost_at=(60, 0))
@@ -244,7 +367,21 @@ def test_closed_loop_through_fmpy_equals_the_native_controller_bit_for_bit(spec_
     s.terminate()
     s.freeInstance()
     assert_bitwise(got, run_native(b, ref, k, n_comm, lost_at=(60, 0)))
-    assert any(np.any(tau != 0) for _, tau in got)
+    assert any(np.any(tau != 0) for _, tau, _ in got)
+    if sensors(b):
+        # the counters wrapped, and the estimated position followed the plant through the wrap
+        plant = Plant(b)
+        h = k * b.spec.sample_time
+        bits = b.spec.sensors.counter_bits
+        wrapped, errors = [False] * b.spec.n, []
+        for _, tau, est in got:
+            before = plant.counts()
+            errors.append(np.abs(est[:b.spec.n] - plant.q))      # the estimate from these counts
+            plant.hold(tau, h)
+            wrapped = [w or c0 - c > 1 << (nb - 1) for w, c, c0, nb in zip(wrapped, plant.counts(), before, bits)]
+        assert all(wrapped), wrapped
+        count = 1.0 / np.array(b.spec.sensors.counts_per_unit)
+        assert np.all(errors[-1] < 50 * count + 1e-3 * np.abs(plant.q)), (errors[-1], count)
 
 
 def test_a_binary_rebuilt_from_the_fmus_sources_gives_the_same_torques(rig, tmp_path):
@@ -339,47 +476,136 @@ def test_a_wrong_guid_is_refused(rig):
 
 # --- life cycle and instances ------------------------------------------------------------------
 
-def test_instantiate_reset_terminate_and_free_repeatedly(rig):
-    ref, k, n = reference(rig.spec), 4, 25
-    expected = run_native(rig, ref, k, n)
+@pytest.mark.parametrize("which", ["rig", "plain"])
+def test_instantiate_reset_terminate_and_free_repeatedly(which, request):
+    """Reset restores every variable's start (the home parameters too) and the controller's
+    initialization; for a sensors build the new initialization homes again (initialize sets home)."""
+    b = request.getfixturevalue(which)
+    ref, k, n = reference(b.spec), 4, 25
+    expected = run_native(b, ref, k, n)
     for _ in range(3):
-        s = slave(rig)
+        s = slave(b)
         for _ in range(3):
-            assert_bitwise(run_fmu(rig, s, ref, k, n), expected)
+            assert_bitwise(run_fmu(b, s, ref, k, n), expected)
             s.terminate()
             with pytest.raises(FMICallException):       # no step after terminate
-                s.doStep(currentCommunicationPoint=n * k * rig.spec.sample_time,
-                         communicationStepSize=k * rig.spec.sample_time)
+                s.doStep(currentCommunicationPoint=n * k * b.spec.sample_time,
+                         communicationStepSize=k * b.spec.sample_time)
             s.reset()
-            assert s.getReal([refs(rig)["steps"]] + axis_vrs(rig, "tau")) == [0.0] * (1 + rig.spec.n)
-            s.setupExperiment(startTime=0.0)
-            s.enterInitializationMode()
-            s.exitInitializationMode()
+            assert s.getReal([refs(b)["steps"]] + axis_vrs(b, "tau")) == [0.0] * (1 + b.spec.n)
+            if sensors(b):
+                assert s.getReal(axis_vrs(b, "home")) == [0.0] * b.spec.n           # the start again
+                assert s.getReal(axis_vrs(b, "position") + axis_vrs(b, "velocity")) == [0.0] * (2 * b.spec.n)
+                assert s.getInteger(axis_vrs(b, "counts")) == [0] * b.spec.n
+            initialize(b, s)
         s.terminate()
         s.freeInstance()
 
 
-def test_two_instances_interleaved_give_the_same_torques_as_each_alone(rig):
+@pytest.mark.parametrize("which", ["rig", "plain"])
+def test_two_instances_interleaved_give_the_same_torques_as_each_alone(which, request):
+    rig = request.getfixturevalue(which)
     k, n = 3, 40
     refs_ = (reference(rig.spec), reference(rig.spec, offset=0.3))
     alone = [run_native(rig, r, k, n) for r in refs_]
     a, b = slave(rig, "a"), slave(rig, "b")            # one shared library, two instances
     h = k * rig.spec.sample_time
-    plants = [Plant(rig.spec), Plant(rig.spec)]
-    vrs = [axis_vrs(rig, kind) for kind in ("q", "dq", "ref", "dref")]
+    plants = [Plant(rig), Plant(rig)]
     got = ([], [])
     for i in range(n):
         for j in ((0, 1) if i % 2 else (1, 0)):          # alternate which goes first
             s, p = (a, b)[j], plants[j]
-            s.setReal(sum(vrs, []), list(p.q) + list(p.v) + list(refs_[j]) + [0.0] * rig.spec.n)
+            feed(rig, s, p, refs_[j])
             s.doStep(currentCommunicationPoint=i * h, communicationStepSize=h)
-            tau = np.array(s.getReal(axis_vrs(rig, "tau")))
-            got[j].append((s.getInteger([refs(rig)["status"]])[0], tau))
-            p.hold(tau, h)
+            got[j].append(outputs(rig, s))
+            p.hold(got[j][-1][1], h)
     for j in range(2):
         assert_bitwise(got[j], alone[j])
     a.freeInstance()
     b.freeInstance()
+
+
+# --- encoder counts in (sensors) ---------------------------------------------------------------
+
+def test_a_counter_value_from_2_31_up_is_a_negative_integer_and_gives_the_native_torques(rig):
+    """A 32-bit counter through 2^31, then (after a reset) through 2^32, the wrap: the Integers jump
+    from 2^31 - 1 to -2^31, then from -1 to 0; the FMU takes (uint32_t)value, so its torques and
+    estimates equal the native controller's fed the uint32 values, bit for bit, and the estimated
+    position is the counts moved since the first (homed at 0)."""
+    n = rig.spec.n
+    assert set(rig.spec.sensors.counter_bits) == {32}
+    ref, dref, k = reference(rig.spec), np.zeros(n), 2
+    h = k * rig.spec.sample_time
+    count = 1.0 / np.array(rig.spec.sensors.counts_per_unit)
+    s = slave(rig, home=[0.0] * n)
+    for through in (1 << 31, 1 << 32):
+        ctl = syncgen.load(rig.build)
+        for axis in range(n):
+            ctl.set_position(axis, 0.0)
+        signs = set()
+        for i in range(400):
+            counts = [(through - 900 + 5 * axis + 4 * i) % (1 << 32) for axis in range(n)]
+            ints = [int32(u) for u in counts]
+            signs.update(x < 0 for x in ints)
+            s.setInteger(axis_vrs(rig, "counts"), ints)
+            s.setReal(axis_vrs(rig, "ref"), list(ref))
+            assert s.getInteger(axis_vrs(rig, "counts")) == ints
+            s.doStep(currentCommunicationPoint=i * h, communicationStepSize=h)
+            for _ in range(k):
+                status, tau = ctl.step_counts(counts, ref, dref)
+            state = ctl.get_state()
+            assert_bitwise([outputs(rig, s)], [(status, tau, np.concatenate([state["position"], state["velocity"]]))])
+        assert signs == {True, False}
+        position, velocity = np.split(outputs(rig, s)[2], 2)
+        assert np.all(np.abs(position - 4 * 399 * count) < 40 * count), position / count      # 1596 counts moved
+        assert np.all((velocity > 0) & (velocity < 2 * 4 * count / h)), velocity    # forward, 4 counts per 2 Ts
+        s.reset()
+        initialize(rig, s, home=[0.0] * n)
+    s.freeInstance()
+
+
+def test_the_home_parameters_are_applied_when_initialization_ends_and_are_fixed(rig):
+    """Default home (the start), another home, a home set when stepping (refused), a non-finite home
+    (the initialization refused) and a new home after reset: each step's estimates equal the native
+    controller homed the same way."""
+    n = rig.spec.n
+    counts = first_counts(rig.spec)
+    ref, dref, h = reference(rig.spec), np.zeros(n), rig.spec.sample_time
+
+    def check(s, home):
+        ctl = syncgen.load(rig.build)
+        for axis, q in enumerate(home):
+            ctl.set_position(axis, q)
+        for i in range(20):
+            c = [(x + 3 * i) % (1 << 32) for x in counts]
+            s.setInteger(axis_vrs(rig, "counts"), [int32(x) for x in c])
+            s.setReal(axis_vrs(rig, "ref"), list(ref))
+            s.doStep(currentCommunicationPoint=i * h, communicationStepSize=h)
+            status, tau = ctl.step_counts(c, ref, dref)
+            state = ctl.get_state()
+            assert_bitwise([outputs(rig, s)], [(status, tau, np.concatenate([state["position"], state["velocity"]]))])
+        return s.getReal(axis_vrs(rig, "position"))
+
+    log = Log()
+    s = slave(rig, log=log, home=False)                 # the start: 0
+    assert s.getReal(axis_vrs(rig, "home")) == [0.0] * n
+    assert np.all(np.abs(check(s, [0.0] * n)) < 0.05)
+    with pytest.raises(FMICallException):
+        s.setReal(axis_vrs(rig, "home")[:1], [1.0])
+    assert "fixed" in log.messages[-1][1]
+    assert s.getReal(axis_vrs(rig, "home")) == [0.0] * n
+    s.reset()
+    s.setupExperiment(startTime=0.0)
+    s.enterInitializationMode()
+    s.setReal(axis_vrs(rig, "home"), [1.0, float("nan"), 2.0, 3.0])
+    with pytest.raises(FMICallException):
+        s.exitInitializationMode()
+    assert "not finite" in log.messages[-1][1]
+    home = [1.0, -2.0, 0.25, 1e3]
+    s.setReal(axis_vrs(rig, "home"), home)
+    s.exitInitializationMode()
+    assert np.all(np.abs(np.array(check(s, home)) - np.array(home)) < 0.05)
+    s.freeInstance()
 
 
 HARNESS = r"""
@@ -420,9 +646,12 @@ int main(int argc, char **argv)
 """
 
 
-def test_the_c_api_under_valgrind_two_instances_no_leak_no_error(rig, tmp_path):
+@pytest.mark.parametrize("which", ["rig", "plain"])
+def test_the_c_api_under_valgrind_two_instances_no_leak_no_error(which, request, tmp_path):
     """Straight C, no FMPy: instantiate two instances, step them, a refused step, reset, terminate,
-    free, three times; memcheck finds no error and no leak (the memory is the callbacks')."""
+    free, three times; memcheck finds no error and no leak (the memory is the callbacks'). The rig
+    (sensors) at its start values: counts 0 held, homed at home's start."""
+    rig = request.getfixturevalue(which)
     if shutil.which("valgrind") is None:
         pytest.fail("valgrind is not installed: run the README's set-up command")
     src = rig.unzip / "sources"

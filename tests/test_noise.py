@@ -79,3 +79,21 @@ def test_an_unstable_loop_has_no_stationary_ripple():
     assert noise.stationary_covariance(A, np.eye(2)) is None
     P = noise.stationary_covariance(np.array([[0.5]]), np.array([[1.0]]))
     assert P[0, 0] == pytest.approx(1 / (1 - 0.25))
+
+
+def test_the_simulated_ripple_lies_between_the_white_and_the_hunting_figures_and_near_one_of_them():
+    # the rig on its encoder: the observer at rest hunts between two counts; a filtered difference with
+    # Table 3's DOB makes wideband noise (the white-noise figure)
+    from syncgen.check.simulate import simulate
+    import dataclasses
+    from conftest import ROOT
+    rig = syncgen.load_spec(ROOT / "specs" / "paper4_coupled_error.yaml")
+    difference = dataclasses.replace(rig, dob_gain=(2500.0,) * 4, sensors=dataclasses.replace(
+        rig.sensors, estimator="difference", bandwidth=(2000.0,) * 4))
+    for spec, regime in ((rig, "hunting"), (difference, "white")):
+        d = design(spec)
+        white, (hunting, _) = noise.predicted_ripple(d), noise.hunting_ripple(d)
+        rms = np.array(simulate(d).summary["tau_ripple_rms"])
+        assert np.all(white <= rms) and np.all(rms <= 1.5 * hunting), (white, rms, hunting)
+        near = hunting if regime == "hunting" else white
+        assert np.all(np.abs(np.log(rms / near)) <= np.log(2.0)), (regime, rms, near)

@@ -3,8 +3,7 @@
  * Needs only a C99 compiler and <math.h>. Refuses to compile with -ffast-math or
  * -ffinite-math-only: the step relies on isfinite() to reject non-finite input.
  * Portable to 32-bit MCUs: integers are int (indices and counts below 2^15), the encoder
- * counters' uint32_t and int32_t differences, and one int64_t travel count per axis (two-word add on
- * a 32-bit core). * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
+ * counters' uint32_t values and int32_t differences and travel words; no 64-bit integers. * real = double: on an MCU without a double-precision FPU (Cortex-M4F) this arithmetic runs
  * in software; real: float in the spec gives single-precision code.
  * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
  * paper4_coupled_error.h with --inline-suppr; the deviations are suppressed inline, each with its reason.
@@ -34,6 +33,8 @@
 #define PAPER4_COUPLED_ERROR__N_EST 16
 /* the estimator's own states (the rest, if any: the torque its next prediction uses) */
 #define PAPER4_COUPLED_ERROR__N_XE 12
+/* the travel count's low word holds 2^24 counts */
+#define PAPER4_COUPLED_ERROR__WORD 16777216
 
 /* The velocity estimator (observer: a model-based observer of position, velocity and disturbance fed the applied torque), straight-line code generated from the
  * CasADi design (56 arithmetic operations, 0 other operations).
@@ -349,7 +350,8 @@ void paper4_coupled_error_init(paper4_coupled_error_state *s)
     for (i = 0; i < PAPER4_COUPLED_ERROR_N_AXES; i++) {
         s->enabled[i] = 1.0;
         s->counts[i] = 0U;
-        s->travel[i] = 0;
+        s->travel_hi[i] = 0;
+        s->travel_lo[i] = 0;
         s->home[i] = 0.0;
         s->position[i] = 0.0;
         s->velocity[i] = 0.0;
@@ -432,6 +434,8 @@ int paper4_coupled_error_step_counts(paper4_coupled_error_state *s,
     paper4_coupled_error_real dh[PAPER4_COUPLED_ERROR_N_AXES];
     paper4_coupled_error_real xen[PAPER4_COUPLED_ERROR__N_XE];
     int32_t moved[PAPER4_COUPLED_ERROR_N_AXES];
+    int32_t hi[PAPER4_COUPLED_ERROR_N_AXES];
+    int32_t lo_word[PAPER4_COUPLED_ERROR_N_AXES];
     int i;
     int bad;
     int status;
@@ -441,11 +445,24 @@ int paper4_coupled_error_step_counts(paper4_coupled_error_state *s,
         const uint32_t u = ((direction[i] > 0) ? (counts[i] - s->counts[i]) : (s->counts[i] - counts[i])) & mask[i];
         const uint32_t back = mask[i] - u;
         const int32_t step = (u < half[i]) ? (int32_t)u : (-(int32_t)back - 1);
-        int64_t travel;
+        int32_t lo;
         moved[i] = (s->counting != 0) ? step : 0;
-        travel = s->travel[i] + (int64_t)moved[i];
+        /* travel + moved in words of 2^24 counts: moved's whole words (division truncates toward zero),
+         * then its rest carried into the low word, kept in [0, 2^24) */
+        hi[i] = s->travel_hi[i] + (moved[i] / PAPER4_COUPLED_ERROR__WORD);
+        lo = s->travel_lo[i] + (moved[i] - ((moved[i] / PAPER4_COUPLED_ERROR__WORD) * PAPER4_COUPLED_ERROR__WORD));
+        if (lo >= PAPER4_COUPLED_ERROR__WORD) {
+            lo -= PAPER4_COUPLED_ERROR__WORD;
+            hi[i] += 1;
+        } else if (lo < 0) {
+            lo += PAPER4_COUPLED_ERROR__WORD;
+            hi[i] -= 1;
+        } else {
+            /* lo is in range: no carry */
+        }
+        lo_word[i] = lo;
         dy[i] = (paper4_coupled_error_real)moved[i] * count[i];
-        y[i] = s->home[i] + ((paper4_coupled_error_real)travel * count[i]);
+        y[i] = s->home[i] + ((((paper4_coupled_error_real)hi[i] * 16777216.0) + (paper4_coupled_error_real)lo) * count[i]);
     }
     paper4_coupled_error__estimate(&s->x[PAPER4_COUPLED_ERROR__N_LAW], y, dy, qh, wh, dh, xen);
     bad = paper4_coupled_error__count_not_finite(qh, PAPER4_COUPLED_ERROR_N_AXES) + paper4_coupled_error__count_not_finite(wh, PAPER4_COUPLED_ERROR_N_AXES) +
@@ -458,7 +475,8 @@ int paper4_coupled_error_step_counts(paper4_coupled_error_state *s,
         for (i = 0; i < PAPER4_COUPLED_ERROR_N_AXES; i++) {
             s->x[PAPER4_COUPLED_ERROR__N_LAW + PAPER4_COUPLED_ERROR__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];
-            s->travel[i] += (int64_t)moved[i];
+            s->travel_hi[i] = hi[i];
+            s->travel_lo[i] = lo_word[i];
             s->position[i] = qh[i];
             s->velocity[i] = wh[i];
         }
@@ -471,7 +489,8 @@ void paper4_coupled_error_set_position(paper4_coupled_error_state *s, int axis, 
 {
     if ((axis >= 0) && (axis < PAPER4_COUPLED_ERROR_N_AXES) && (isfinite(q) != 0)) {
         s->home[axis] = q;
-        s->travel[axis] = 0;
+        s->travel_hi[axis] = 0;
+        s->travel_lo[axis] = 0;
     }
 }
 

@@ -15,10 +15,10 @@
  * estimates position and velocity inside (observer: a model-based observer of position, velocity and disturbance fed the applied torque); call
  * paper4_coupled_error_set_position to home an axis. Use one of paper4_coupled_error_step and paper4_coupled_error_step_counts on an
  * instance: paper4_coupled_error_step runs the law on the q and dq it is given and leaves the estimator alone.
- *   q1: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 rad/s
- *   q2: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 rad/s
- *   q3: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 rad/s
- *   q4: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 rad/s
+ *   q1: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 1/s
+ *   q2: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 1/s
+ *   q3: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 1/s
+ *   q4: 14015.82091 counts per rad (one count 7.135e-05 rad), 32-bit counter, direction +1, estimator bandwidth 200 1/s
  *
  * Units: positions rad, velocities rad/s, torques N m (every axis rotary).
  */
@@ -72,7 +72,8 @@ struct paper4_coupled_error_state {
     paper4_coupled_error_real started[PAPER4_COUPLED_ERROR_N_STATES];  /* 0 until the state's first step: bumpless start */
     paper4_coupled_error_real enabled[PAPER4_COUPLED_ERROR_N_AXES];    /* 1: the axis's feedback torque is applied */
     uint32_t counts[PAPER4_COUPLED_ERROR_N_AXES];    /* the counter values of the last accepted paper4_coupled_error_step_counts */
-    int64_t travel[PAPER4_COUPLED_ERROR_N_AXES];     /* counts moved since homing (never wraps in practice: 2^63) */
+    int32_t travel_hi[PAPER4_COUPLED_ERROR_N_AXES];  /* counts moved since homing: travel_hi x 2^24 + travel_lo, */
+    int32_t travel_lo[PAPER4_COUPLED_ERROR_N_AXES];  /* travel_lo in [0, 2^24): exact to 2^55 counts, no 64-bit integer */
     paper4_coupled_error_real home[PAPER4_COUPLED_ERROR_N_AXES];   /* the position at homing (paper4_coupled_error_set_position; 0 after init) */
     paper4_coupled_error_real position[PAPER4_COUPLED_ERROR_N_AXES];   /* the estimates of the last accepted paper4_coupled_error_step_counts, */
     paper4_coupled_error_real velocity[PAPER4_COUPLED_ERROR_N_AXES];   /* for logging: position and velocity */
@@ -99,8 +100,8 @@ int paper4_coupled_error_step(paper4_coupled_error_state *s,
 /* One control step from encoder counts: counts[k] is axis k's raw counter value (32-bit counters, as the spec declares per axis; it
  * may wrap between calls: the step unwraps it by the modular difference, so it must move less than
  * half the counter's range between two accepted steps). Position = home + counts moved since homing
- * x one count, kept as a 64-bit count: no precision is lost over long travel, and the estimator
- * works on the change since the last step. ref and dref as for paper4_coupled_error_step.
+ * x one count, the count kept exactly in two 32-bit words: no precision is lost over long travel, and
+ * the estimator works on the change since the last step. ref and dref as for paper4_coupled_error_step.
  * Returns PAPER4_COUPLED_ERROR_OK, or PAPER4_COUPLED_ERROR_NOT_FINITE (zero command written, state untouched: the counter
  * value is not taken either). tau must not alias an input. */
 int paper4_coupled_error_step_counts(paper4_coupled_error_state *s,

@@ -3,8 +3,7 @@
  * Needs only a C99 compiler and <math.h>. Refuses to compile with -ffast-math or
  * -ffinite-math-only: the step relies on isfinite() to reject non-finite input.
  * Portable to 32-bit MCUs: integers are int (indices and counts below 2^15), the encoder
- * counters' uint32_t and int32_t differences, and one int64_t travel count per axis (two-word add on
- * a 32-bit core). * real = float: every literal carries the f suffix and the math functions are the float ones
+ * counters' uint32_t values and int32_t differences and travel words; no 64-bit integers. * real = float: every literal carries the f suffix and the math functions are the float ones
  * (sqrtf, fabsf, fminf, ...): nothing is promoted to double, a single-precision FPU
  * suffices (Cortex-M4F: -mfloat-abi=hard -mfpu=fpv4-sp-d16).
  * MISRA C:2012 (the subset cppcheck's misra addon checks): nothing reported on this file and
@@ -35,6 +34,8 @@
 #define PAPER4_FINITE_TIME__N_EST 16
 /* the estimator's own states (the rest, if any: the torque its next prediction uses) */
 #define PAPER4_FINITE_TIME__N_XE 12
+/* the travel count's low word holds 2^24 counts */
+#define PAPER4_FINITE_TIME__WORD 16777216
 
 /* The velocity estimator (observer: a model-based observer of position, velocity and disturbance fed the applied torque), straight-line code generated from the
  * CasADi design (56 arithmetic operations, 0 other operations).
@@ -328,7 +329,8 @@ void paper4_finite_time_init(paper4_finite_time_state *s)
     for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
         s->enabled[i] = 1.0f;
         s->counts[i] = 0U;
-        s->travel[i] = 0;
+        s->travel_hi[i] = 0;
+        s->travel_lo[i] = 0;
         s->home[i] = 0.0f;
         s->position[i] = 0.0f;
         s->velocity[i] = 0.0f;
@@ -411,6 +413,8 @@ int paper4_finite_time_step_counts(paper4_finite_time_state *s,
     paper4_finite_time_real dh[PAPER4_FINITE_TIME_N_AXES];
     paper4_finite_time_real xen[PAPER4_FINITE_TIME__N_XE];
     int32_t moved[PAPER4_FINITE_TIME_N_AXES];
+    int32_t hi[PAPER4_FINITE_TIME_N_AXES];
+    int32_t lo_word[PAPER4_FINITE_TIME_N_AXES];
     int i;
     int bad;
     int status;
@@ -420,11 +424,24 @@ int paper4_finite_time_step_counts(paper4_finite_time_state *s,
         const uint32_t u = ((direction[i] > 0) ? (counts[i] - s->counts[i]) : (s->counts[i] - counts[i])) & mask[i];
         const uint32_t back = mask[i] - u;
         const int32_t step = (u < half[i]) ? (int32_t)u : (-(int32_t)back - 1);
-        int64_t travel;
+        int32_t lo;
         moved[i] = (s->counting != 0) ? step : 0;
-        travel = s->travel[i] + (int64_t)moved[i];
+        /* travel + moved in words of 2^24 counts: moved's whole words (division truncates toward zero),
+         * then its rest carried into the low word, kept in [0, 2^24) */
+        hi[i] = s->travel_hi[i] + (moved[i] / PAPER4_FINITE_TIME__WORD);
+        lo = s->travel_lo[i] + (moved[i] - ((moved[i] / PAPER4_FINITE_TIME__WORD) * PAPER4_FINITE_TIME__WORD));
+        if (lo >= PAPER4_FINITE_TIME__WORD) {
+            lo -= PAPER4_FINITE_TIME__WORD;
+            hi[i] += 1;
+        } else if (lo < 0) {
+            lo += PAPER4_FINITE_TIME__WORD;
+            hi[i] -= 1;
+        } else {
+            /* lo is in range: no carry */
+        }
+        lo_word[i] = lo;
         dy[i] = (paper4_finite_time_real)moved[i] * count[i];
-        y[i] = s->home[i] + ((paper4_finite_time_real)travel * count[i]);
+        y[i] = s->home[i] + ((((paper4_finite_time_real)hi[i] * 1.6777216e+07f) + (paper4_finite_time_real)lo) * count[i]);
     }
     paper4_finite_time__estimate(&s->x[PAPER4_FINITE_TIME__N_LAW], y, dy, qh, wh, dh, xen);
     bad = paper4_finite_time__count_not_finite(qh, PAPER4_FINITE_TIME_N_AXES) + paper4_finite_time__count_not_finite(wh, PAPER4_FINITE_TIME_N_AXES) +
@@ -437,7 +454,8 @@ int paper4_finite_time_step_counts(paper4_finite_time_state *s,
         for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
             s->x[PAPER4_FINITE_TIME__N_LAW + PAPER4_FINITE_TIME__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];
-            s->travel[i] += (int64_t)moved[i];
+            s->travel_hi[i] = hi[i];
+            s->travel_lo[i] = lo_word[i];
             s->position[i] = qh[i];
             s->velocity[i] = wh[i];
         }
@@ -450,7 +468,8 @@ void paper4_finite_time_set_position(paper4_finite_time_state *s, int axis, pape
 {
     if ((axis >= 0) && (axis < PAPER4_FINITE_TIME_N_AXES) && (isfinite(q) != 0)) {
         s->home[axis] = q;
-        s->travel[axis] = 0;
+        s->travel_hi[axis] = 0;
+        s->travel_lo[axis] = 0;
     }
 }
 

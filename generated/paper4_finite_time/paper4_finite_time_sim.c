@@ -79,6 +79,16 @@ static uint32_t counter_of(int i, double count, double count0)
 struct event { long step; int axis; int enabled; };
 #define N_EVENTS 0
 
+/* a JSON number, or null for NaN and infinity (a diverged run) */
+static void json_number(const char *sep, double v)
+{
+    if (isfinite(v)) {
+        printf("%s%.9g", sep, v);
+    } else {
+        printf("%snull", sep);
+    }
+}
+
 /* the last second's torques, for the ripple's two passes */
 static double steady_tau[STEADY_STEPS][N];
 
@@ -295,11 +305,11 @@ int main(int argc, char **argv)
         double pp[N], rms[N];
         for (i = 0; i < N; i++) ripple(i, &pp[i], &rms[i]);
         printf("], \"tau_ripple_pp\": [");
-        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", pp[i]);
+        for (i = 0; i < N; i++) json_number(i ? ", " : "", pp[i]);
         printf("], \"tau_ripple_rms\": [");
-        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", rms[i]);
+        for (i = 0; i < N; i++) json_number(i ? ", " : "", rms[i]);
         printf("], \"velocity_error_rms\": [");
-        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", sqrt(verr_sq[i] / (double)(STEPS + 1 - STEADY_FROM)));
+        for (i = 0; i < N; i++) json_number(i ? ", " : "", sqrt(verr_sq[i] / (double)(STEPS + 1 - STEADY_FROM)));
         status = 1;
         for (i = 0; i < N; i++) {
             if (!isfinite(q[i]) || !isfinite(w[i])) {

@@ -57,6 +57,16 @@ static const double ref_frequency = 0.0;   /* Hz; 0: constant reference */
 struct event { long step; int axis; int enabled; };
 #define N_EVENTS 0
 
+/* a JSON number, or null for NaN and infinity (a diverged run) */
+static void json_number(const char *sep, double v)
+{
+    if (isfinite(v)) {
+        printf("%s%.9g", sep, v);
+    } else {
+        printf("%snull", sep);
+    }
+}
+
 /* the last second's torques, for the ripple's two passes */
 static double steady_tau[STEADY_STEPS][N];
 
@@ -265,9 +275,9 @@ int main(int argc, char **argv)
         double pp[N], rms[N];
         for (i = 0; i < N; i++) ripple(i, &pp[i], &rms[i]);
         printf("], \"tau_ripple_pp\": [");
-        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", pp[i]);
+        for (i = 0; i < N; i++) json_number(i ? ", " : "", pp[i]);
         printf("], \"tau_ripple_rms\": [");
-        for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", rms[i]);
+        for (i = 0; i < N; i++) json_number(i ? ", " : "", rms[i]);
         (void)verr_sq;
         status = 1;
         for (i = 0; i < N; i++) {

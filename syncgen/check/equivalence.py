@@ -96,7 +96,9 @@ def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray]:
         moved = (u if u < half else -(mask - u) - 1) if st["counting"] else 0
         count = real(1.0 / sn.counts_per_unit[i])
         dy[i] = real(moved) * count
-        y[i] = real(st["home"][i]) + real(real(int(st["travel"][i]) + moved) * count)
+        hi, lo = divmod(int(st["travel"][i]) + moved, 1 << 24)      # the two words the C keeps
+        words = real(real(real(hi) * real(1 << 24)) + real(lo))
+        y[i] = real(real(st["home"][i]) + real(words * count))
     return y, dy
 
 
@@ -144,7 +146,7 @@ def _random_counts(d: Design, ctl, rng) -> Check:
         last = rng.integers(0, 1 << 32, n)
         for i in range(n):
             ctl.state.counts[i] = int(last[i])
-            ctl.state.travel[i] = int(rng.integers(-10 ** 6, 10 ** 6))
+            ctl.set_travel(i, int(rng.integers(-10 ** 9, 10 ** 9)))
             ctl.state.home[i] = float(rng.normal(0, 1.0))
         ctl.state.counting = 1
         counts = last + rng.integers(-2000, 2000, n)

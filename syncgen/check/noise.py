@@ -1,5 +1,5 @@
-"""Encoder quantization noise through the linearized closed loop: the torque ripple it predicts, and
-which gain drives it.
+"""Encoder quantization noise through the linearized closed loop: the torque ripple it predicts in its
+two regimes, and which gain drives it.
 
 The model (docs/derivation.md, "Velocity estimators"): each axis's measured position is the true one
 plus white uniform noise of one count's width, variance count^2 / 12. The count path's closed loop
@@ -8,9 +8,14 @@ plus white uniform noise of one count's width, variance count^2 / 12. The count 
     z' = A z + B n,    tau = C z + D n
 
 and the torque's stationary variance is diag(C P C^T + D S D^T) with P = A P A^T + B S B^T (the
-discrete Lyapunov equation, solved by doubling). At standstill a real quantization error is not
-white (the loop may sit between two counts, or limit-cycle): the simulation's ripple is what verify
-judges; this figure says what drives it and is compared with it.
+discrete Lyapunov equation, solved by doubling): the white-noise figure, right while the axes move
+through counts irregularly. At standstill the rounding error is not white: the loop hunts between
+two adjacent counts, a limit cycle at the frequency where the noise-to-torque gain peaks. The
+hunting figure is that: the torque RMS of one encoder's error swinging by half a count (a sine of
+amplitude count/2) at the frequency where |G_kj(e^(j w Ts))| is largest, max over w and j of
+|G_kj| count_j / (2 sqrt 2). The simulated ripple lies between the two figures (on the rig: near
+the white-noise one with a filtered difference, near the hunting one with the observer at rest);
+the simulation's ripple is what verify judges, the figures say what drives it.
 """
 
 from __future__ import annotations
@@ -77,6 +82,30 @@ def predicted_ripple(d: Design) -> np.ndarray | None:
         return None
     var = np.diag(C @ P @ C.T + D @ S @ D.T)
     return np.sqrt(np.maximum(var, 0.0))
+
+
+FREQUENCIES = 160           # points of the log grid (1 Hz to Nyquist) the hunting figure is searched on
+
+
+def hunting_ripple(d: Design) -> tuple[np.ndarray, np.ndarray] | None:
+    """Per axis, the torque RMS of a one-count hunt (one encoder's error a sine of amplitude count/2 at
+    the frequency where its gain to that torque peaks), and that frequency in Hz; None if the loop is
+    not stable (no stationary ripple)."""
+    spec = d.spec
+    A, B, C, D = noise_loop(d, spec.simulation.plant.inertia_scale)
+    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
+        return None
+    half = np.array([spec.sensors.count(k) / 2 for k in range(spec.n)])
+    nyquist = 0.5 / spec.sample_time
+    best, at = np.zeros(spec.n), np.zeros(spec.n)
+    eye = np.eye(A.shape[0])
+    for f in np.geomspace(1.0, 0.999 * nyquist, FREQUENCIES):
+        z = np.exp(2j * np.pi * f * spec.sample_time)
+        G = np.abs(C @ np.linalg.solve(z * eye - A, B) + D) * half        # torque amplitude per encoder
+        peak = G.max(axis=1)
+        better = peak > best
+        best[better], at[better] = peak[better], f
+    return best / np.sqrt(2.0), at
 
 
 def gain_paths(spec: Spec) -> list[str]:

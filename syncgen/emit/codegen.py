@@ -116,7 +116,7 @@ def _context(d: Design) -> dict:
         "est_indent": " " * len(f"static void {name}__estimate("),
         "sensors": sensors, "n_law": d.n_law_states, "n_est": d.n_states - d.n_law_states,
         "n_torque": est.n_torque if est else 0, "compensates": bool(est and est.compensates),
-        "zeros": ", ".join([zero] * n),
+        "zeros": ", ".join([zero] * n), "word_real": real_literal(2.0 ** 24, spec.real),
         "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
         # inputs tested explicitly: those the emitter cannot prove to reach chk, and in the task modes all
         # (a finite q outside the domain can give non-finite results: status 2, told from a bad input)

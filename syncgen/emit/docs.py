@@ -82,7 +82,7 @@ def sensors(spec: Spec, n_torque: int) -> dict:
         "estimator_doc": f"{sn.estimator}: {ESTIMATOR_DOC[sn.estimator]}",
         "bits_doc": " or ".join(f"{b}-bit" for b in bits) + " counters, as the spec declares per axis",
         "axes_doc": [f"{ax.name}: {c:.10g} counts per {ax.position_unit} (one count {1.0 / c:.4g} {ax.position_unit}), "
-                     f"{b}-bit counter, direction {d:+d}, estimator bandwidth {bw:g} rad/s"
+                     f"{b}-bit counter, direction {d:+d}, estimator bandwidth {bw:g} 1/s"
                      for ax, c, b, d, bw in zip(spec.axes, sn.counts_per_unit, sn.counter_bits, sn.direction,
                                                 sn.bandwidth)],
         "count": ", ".join(real_literal(1.0 / c, spec.real) for c in sn.counts_per_unit),

@@ -11,6 +11,22 @@ start + (n+1) h - (start + n h)), exact only to an ulp of the later time, so h /
 within STEP_ULPS * DBL_EPSILON * max(k, (|t| + |h|) / Ts) of k (the worst seen for FMPy's and an
 accumulating importer's times over 2 s: 0.95 of one such ulp).
 
+With a `sensors` section the FMU wraps `<name>_step_counts` instead (`<name>_step` would run the law
+without the estimator): no q and dq; Integer inputs `counts.<axis>`, each axis's raw counter value
+(FMI 2.0 Integers are int32: a value >= 2^31 is given as its two's complement, the wrapper takes
+(uint32_t)value, modulo 2^32); Real parameters `home.<axis>` (fixed; start simulation.initial_position
+or 0), the position of the first count, applied with `<name>_set_position` in
+fmi2ExitInitializationMode; extra outputs `position.<axis>` and `velocity.<axis>`, the estimates of
+the last accepted step (status 0). A held counter value over the k steps is no motion.
+
+Value references (n axes), unique over all variables; the Reals first, indexed by value reference in
+the wrapper's one array (the settable ones, inputs and parameters, below tau's):
+  without sensors: q 0, dq n, ref 2n, dref 3n, tau 4n, steps 5n; Integer status 5n+1; Boolean
+    tracking 5n+2 .. 6n+1.
+  with sensors: ref 0, dref n, home 2n, tau 3n, steps 4n, position 4n+1, velocity 5n+1; Integer
+    status 6n+1, counts 6n+2; Boolean tracking 7n+2 .. 8n+1.
+Each per-axis (or per task coordinate) group is that base + the axis's index.
+
 Archive: modelDescription.xml (guid derived from the controller's bytes and syncgen's version: the
 same build gives the same guid), sources/ (controller, wrapper, the FMI 2.0 headers,
 buildDescription.xml) and binaries/linux64/<name>.so compiled with the host's C compiler. The FMI
@@ -101,11 +117,28 @@ def guid(d: Design, files: dict[str, bytes]) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "urn:syncgen-fmu:" + digest.hexdigest())) + "}"
 
 
-def value_references(n: int) -> dict[str, int]:
-    """Real inputs q, dq, ref, dref then the outputs tau and steps (one array in the wrapper, indexed
-    by value reference), then the Integer status and the Boolean tracking inputs."""
-    return {"q": 0, "dq": n, "ref": 2 * n, "dref": 3 * n, "tau": 4 * n, "steps": 5 * n, "n_real": 5 * n + 1,
-            "status": 5 * n + 1, "tracking": 5 * n + 2}
+def value_references(n: int, sensors: bool = False) -> dict[str, int]:
+    """The Reals (one array in the wrapper, indexed by value reference; `n_real` of them), the
+    settable ones first: without sensors the inputs q, dq, ref, dref, with sensors the inputs ref,
+    dref and the parameters home; then the outputs tau and steps (and with sensors position and
+    velocity). Then the Integer status (and with sensors the counts inputs), then the Boolean
+    tracking inputs. The module's docstring lists them."""
+    if not sensors:
+        return {"q": 0, "dq": n, "ref": 2 * n, "dref": 3 * n, "tau": 4 * n, "steps": 5 * n, "n_real": 5 * n + 1,
+                "status": 5 * n + 1, "tracking": 5 * n + 2}
+    return {"ref": 0, "dref": n, "home": 2 * n, "tau": 3 * n, "steps": 4 * n, "position": 4 * n + 1,
+            "velocity": 5 * n + 1, "n_real": 6 * n + 1, "status": 6 * n + 1, "counts": 6 * n + 2,
+            "tracking": 7 * n + 2}
+
+
+def has_sensors(d: Design) -> bool:
+    """The FMU takes encoder counts (wraps <name>_step_counts): the spec has a sensors section."""
+    return d.spec.sensors is not None
+
+
+def home_start(d: Design) -> list[float]:
+    """The start of each home.<axis> parameter: the spec's simulation.initial_position, or 0."""
+    return [float(q) for q in (d.spec.simulation.initial_position or (0.0,) * d.spec.n)]
 
 
 def _var(name, vr, description, causality, variability, type_, unit=None, start="0", initial=None) -> dict:
@@ -125,16 +158,32 @@ def reference_components(d: Design) -> list[tuple[str, str | None, str | None]]:
     return [(c.name, c.unit or None, f"{c.unit}/s" if c.unit else None) for c in coords]
 
 
+def _counts_text(bits: int) -> str:
+    if bits >= 32:
+        return "32-bit; a value >= 2^31 is given as its two's-complement int32, taken modulo 2^32"
+    return f"{bits}-bit; taken modulo 2^{bits}"
+
+
 def variables(d: Design) -> list[dict]:
     """The model variables, in modelDescription order (index = position + 1)."""
     axes, n = d.spec.axes, d.spec.n
-    vr = value_references(n)
+    sensors = d.spec.sensors if has_sensors(d) else None
+    vr = value_references(n, sensors is not None)
     refs = reference_components(d)
     what = "task coordinate" if d.is_task else "axis"
-    out = [_var(f"q.{ax.name}", vr["q"] + i, f"measured position of axis {ax.name}", "input", "continuous",
-                "Real", ax.position_unit) for i, ax in enumerate(axes)]
-    out += [_var(f"dq.{ax.name}", vr["dq"] + i, f"measured velocity of axis {ax.name}", "input", "continuous",
-                 "Real", ax.velocity_unit) for i, ax in enumerate(axes)]
+    if sensors is None:
+        out = [_var(f"q.{ax.name}", vr["q"] + i, f"measured position of axis {ax.name}", "input", "continuous",
+                    "Real", ax.position_unit) for i, ax in enumerate(axes)]
+        out += [_var(f"dq.{ax.name}", vr["dq"] + i, f"measured velocity of axis {ax.name}", "input", "continuous",
+                     "Real", ax.velocity_unit) for i, ax in enumerate(axes)]
+    else:
+        out = [_var(f"counts.{ax.name}", vr["counts"] + i,
+                    f"raw value of the encoder counter of axis {ax.name} ({_counts_text(sensors.counter_bits[i])})",
+                    "input", "discrete", "Integer") for i, ax in enumerate(axes)]
+        out += [_var(f"home.{ax.name}", vr["home"] + i,
+                     f"position of axis {ax.name} at its first count (homing, applied when the initialization "
+                     "ends)", "parameter", "fixed", "Real", ax.position_unit, start=repr(q0))
+                for (i, ax), q0 in zip(enumerate(axes), home_start(d))]
     out += [_var(f"ref.{name}", vr["ref"] + i, f"reference of {what} {name}", "input", "continuous", "Real", unit)
             for i, (name, unit, _) in enumerate(refs)]
     out += [_var(f"dref.{name}", vr["dref"] + i, f"time derivative of the reference of {what} {name}", "input",
@@ -153,6 +202,11 @@ def variables(d: Design) -> list[dict]:
                     "Integer", initial="exact"))
     out.append(_var("steps", vr["steps"], "controller steps since instantiation or reset (an integer, exact "
                     "below 2^53)", "output", "discrete", "Real", initial="exact"))
+    if sensors is not None:
+        for kind, unit in (("position", "position_unit"), ("velocity", "velocity_unit")):
+            out += [_var(f"{kind}.{ax.name}", vr[kind] + i, f"estimated {kind} of axis {ax.name}, of the last "
+                         "controller step with status 0 (0 before the first)", "output", "discrete", "Real",
+                         getattr(ax, unit), initial="exact") for i, ax in enumerate(axes)]
     return out
 
 
@@ -168,7 +222,8 @@ def _context(d: Design, files: dict[str, bytes]) -> dict:
         "description": escape(" ".join((spec.description or f"syncgen controller {spec.name}").split()), 2000),
         "ts": repr(float(spec.sample_time)), "step_size": repr(float(spec.sample_time)),
         "stop_time": repr(float(spec.simulation.duration)), "ulps": STEP_ULPS,
-        "vr": value_references(spec.n), "variables": vars_,
+        "vr": value_references(spec.n, has_sensors(d)), "variables": vars_,
+        "sensors": has_sensors(d), "home_start": ", ".join(repr(q) for q in home_start(d)),
         "outputs": [i + 1 for i, v in enumerate(vars_) if v["causality"] == "output"],
         # a unit syncgen knows gets its SI exponents; a task coordinate's free-text unit only its name
         "units": [{"name": u, "base": _BASE_UNITS.get(u, ())} for u in units],

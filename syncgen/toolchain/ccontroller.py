@@ -24,6 +24,7 @@ import numpy as np
 from .cc import PORTABLE, STRICT, compile_c
 
 _CACHE = Path(tempfile.gettempdir()) / "syncgen-ctypes"
+TRAVEL_WORD = 1 << 24      # the state's travel count is travel_hi x 2^24 + travel_lo, 0 <= travel_lo < 2^24
 
 
 class Controller:
@@ -37,7 +38,8 @@ class Controller:
 
         class State(ctypes.Structure):
             _fields_ = [("x", ct * n_states), ("started", ct * n_states), ("enabled", ct * n)] + (
-                [("counts", ctypes.c_uint32 * n), ("travel", ctypes.c_int64 * n), ("home", ct * n),
+                [("counts", ctypes.c_uint32 * n), ("travel_hi", ctypes.c_int32 * n), ("travel_lo", ctypes.c_int32 * n),
+                 ("home", ct * n),
                  ("position", ct * n), ("velocity", ct * n), ("counting", ctypes.c_int)] if sensors else [])
 
         self._State = State
@@ -106,9 +108,15 @@ class Controller:
         out = {f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("x", "started", "enabled")}
         if self.sensors:
             out.update({f: np.array(getattr(self.state, f), dtype=self.dtype) for f in ("home", "position", "velocity")})
-            out.update(counts=np.array(self.state.counts, dtype=np.uint32), travel=np.array(self.state.travel),
-                       counting=int(self.state.counting))
+            hi, lo = np.array(self.state.travel_hi, dtype=np.int64), np.array(self.state.travel_lo, dtype=np.int64)
+            out.update(counts=np.array(self.state.counts, dtype=np.uint32), travel=hi * TRAVEL_WORD + lo,
+                       travel_hi=hi, travel_lo=lo, counting=int(self.state.counting))
         return out
+
+    def set_travel(self, axis: int, travel: int) -> None:
+        """Write the state's travel count (counts since homing) of `axis`, for tests."""
+        hi, lo = divmod(int(travel), TRAVEL_WORD)
+        self.state.travel_hi[axis], self.state.travel_lo[axis] = hi, lo
 
     def set_state(self, x, started, enabled) -> None:
         for field, value in (("x", x), ("started", started), ("enabled", enabled)):

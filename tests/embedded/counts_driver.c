@@ -22,10 +22,10 @@
  * and the state's position estimates as the hex bits of their IEEE representation, the counter
  * values as 8 hex digits of the uint32_t passed in), then at the end
  *   "q q_0 .."            the final true positions (double bits),
- *   "travel t_0 .."       the state's travel counts (int64_t, 16 hex digits, two's complement),
+ *   "travel t_0 .."       the state's travel counts (travel_hi x 2^24 + travel_lo as an int64_t, 16 hex digits, two's complement),
  *   "moved m_0 .."        the driver's own count of counts moved since homing (the same format),
  *   "wraps w_0 .."        how many times each axis's counter wrapped (decimal),
- *   "sizes c t"           sizeof the state's counts[0] and travel[0].
+ *   "sizes c t"           sizeof the state's counts[0] and travel_hi[0].
  * Exit status 0 if every step returned OK, 1 otherwise.
  */
 #include <stdint.h>
@@ -61,9 +61,9 @@ static uint32_t counter_init[N];    /* the counter's value at count 0 */
 static const double move[N] = {SG_MOVE};
 static const double q_start[4] = {0.3, -0.2, 0.15, -0.05};
 
-/* the counts must be handed over as uint32_t, and the state keeps a 64-bit travel count */
+/* the counts must be handed over as uint32_t, and the state keeps its travel count in two 32-bit words */
 typedef char sg_counts_are_uint32[(sizeof(((F(state) *)0)->counts[0]) == sizeof(uint32_t)) ? 1 : -1];
-typedef char sg_travel_is_64_bit[(sizeof(((F(state) *)0)->travel[0]) == 8) ? 1 : -1];
+typedef char sg_travel_is_two_words[(sizeof(((F(state) *)0)->travel_hi[0]) == 4) ? 1 : -1];
 
 static void print_bits(const void *p, unsigned size)
 {
@@ -176,8 +176,10 @@ int main(void)
     }
     printf("\ntravel");
     for (i = 0; i < N; i++) {
+        /* the driver's own 64-bit view of the state's two words: travel_hi x 2^24 + travel_lo */
+        const int64_t travel = (int64_t)st.travel_hi[i] * 16777216 + (int64_t)st.travel_lo[i];
         printf(" ");
-        print_bits(&st.travel[i], (unsigned)sizeof st.travel[i]);
+        print_bits(&travel, (unsigned)sizeof travel);
     }
     printf("\nmoved");
     for (i = 0; i < N; i++) {
@@ -188,6 +190,6 @@ int main(void)
     for (i = 0; i < N; i++) {
         printf(" %ld", wraps[i]);
     }
-    printf("\nsizes %u %u\n", (unsigned)sizeof st.counts[0], (unsigned)sizeof st.travel[0]);
+    printf("\nsizes %u %u\n", (unsigned)sizeof st.counts[0], (unsigned)sizeof st.travel_hi[0]);
     return failed ? 1 : 0;
 }
