@@ -326,6 +326,9 @@ int gantry2_step_counts(gantry2_state *s,
         for (i = 0; i < GANTRY2__N_XE; i++) {
             s->x[GANTRY2__N_LAW + i] = xen[i];
         }
+        for (i = 0; i < GANTRY2__N_EST; i++) {
+            s->started[GANTRY2__N_LAW + i] = 1.0;   /* the estimator's states, as the law's */
+        }
         for (i = 0; i < GANTRY2_N_AXES; i++) {
             s->x[GANTRY2__N_LAW + GANTRY2__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];

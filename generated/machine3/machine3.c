@@ -388,6 +388,9 @@ int machine3_step_counts(machine3_state *s,
         for (i = 0; i < MACHINE3__N_XE; i++) {
             s->x[MACHINE3__N_LAW + i] = xen[i];
         }
+        for (i = 0; i < MACHINE3__N_EST; i++) {
+            s->started[MACHINE3__N_LAW + i] = 1.0;   /* the estimator's states, as the law's */
+        }
         for (i = 0; i < MACHINE3_N_AXES; i++) {
             s->x[MACHINE3__N_LAW + MACHINE3__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];

@@ -472,6 +472,9 @@ int paper4_coupled_error_step_counts(paper4_coupled_error_state *s,
         for (i = 0; i < PAPER4_COUPLED_ERROR__N_XE; i++) {
             s->x[PAPER4_COUPLED_ERROR__N_LAW + i] = xen[i];
         }
+        for (i = 0; i < PAPER4_COUPLED_ERROR__N_EST; i++) {
+            s->started[PAPER4_COUPLED_ERROR__N_LAW + i] = 1.0;   /* the estimator's states, as the law's */
+        }
         for (i = 0; i < PAPER4_COUPLED_ERROR_N_AXES; i++) {
             s->x[PAPER4_COUPLED_ERROR__N_LAW + PAPER4_COUPLED_ERROR__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];

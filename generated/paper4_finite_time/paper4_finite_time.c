@@ -451,6 +451,9 @@ int paper4_finite_time_step_counts(paper4_finite_time_state *s,
         for (i = 0; i < PAPER4_FINITE_TIME__N_XE; i++) {
             s->x[PAPER4_FINITE_TIME__N_LAW + i] = xen[i];
         }
+        for (i = 0; i < PAPER4_FINITE_TIME__N_EST; i++) {
+            s->started[PAPER4_FINITE_TIME__N_LAW + i] = 1.0f;   /* the estimator's states, as the law's */
+        }
         for (i = 0; i < PAPER4_FINITE_TIME_N_AXES; i++) {
             s->x[PAPER4_FINITE_TIME__N_LAW + PAPER4_FINITE_TIME__N_XE + i] = tau[i];   /* the next prediction's torque */
             s->counts[i] = counts[i];

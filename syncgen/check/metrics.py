@@ -6,10 +6,19 @@ coordinates' `h(q) - h_ref` in the task modes, each in its own unit. The synchro
 what the mode synchronizes (`Sync`): `max_k e_k - min_k e_k` in the configuration-space modes; in
 the task modes the sync components `(T e_h)_j`, the rows of T that are differences (entries of
 both signs; T's common-mode rows, all of one sign, are not synchronization); plain `task` has none.
+
+Peak error and recovery time are figures of one event, measured in its window: from the first event
+(`simulation.events[0].at`, or the loss `verify`'s fault_tolerance simulates) up to the next cause,
+the next event at a later time or the plant's step disturbance if that comes after the event,
+whichever is first, else the end of the run (`recovery_window`). A disturbance that follows the
+event is not the event's: the figures stop where it starts. The recovery time is the time after the
+event from which |e_k| stays within the band up to the window's end; None: not back within the band
+before the window ends (or already outside it at its last sample).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,15 +33,49 @@ class AxisMetrics:
     name: str
     settling_time: float | None
     steady_state_error: float
-    peak_error: float | None
-    recovery_time: float | None     # s after the first event until |e_k| stays within the band
+    peak_error: float | None        # the largest |e_k| in the recovery window (None: no event)
+    recovery_time: float | None     # s after the first event from which |e_k| stays within the band up to
+    #                                 the window's end; None: no event, or not back within it before then
     unit: str = ""                  # of the error (the axis's position unit, or the task coordinate's)
     coordinate: str = ""            # what e_k is the error of: the axis, or task coordinate h_k
+    recovery_band: float | None = None   # the band recovery_time is measured against (None: no event)
 
     def as_dict(self, name: str | None = None) -> dict:
         return {"name": self.name if name is None else name, "settling_time": self.settling_time,
                 "steady_state_error": self.steady_state_error, "peak_error": self.peak_error,
-                "recovery_time": self.recovery_time, "unit": self.unit, "coordinate": self.coordinate or self.name}
+                "recovery_time": self.recovery_time, "recovery_band": self.recovery_band, "unit": self.unit,
+                "coordinate": self.coordinate or self.name}
+
+
+NEXT_EVENT, STEP_DISTURBANCE, END_OF_RUN = "the next event", "the step disturbance", "the end of the run"
+
+
+@dataclass(frozen=True)
+class Window:
+    """Where an event's peak error and recovery time are measured: start <= t <= end."""
+    start: float          # s: the event
+    end: float            # s: the next cause, or the end of the run
+    until: str            # what ends it: NEXT_EVENT, STEP_DISTURBANCE or END_OF_RUN
+
+    def as_dict(self) -> dict:
+        return {"from": self.start, "to": self.end, "until": self.until}
+
+    def text(self) -> str:
+        return f"from the event at {self.start:g} s to {self.until} at {self.end:g} s"
+
+
+def recovery_window(event: float | None, later_events=(), disturbance_at: float | None = None,
+                    end_of_run: float = math.inf) -> Window | None:
+    """The window of the event at `event` (None: no event, no window): it ends at the first of
+    `later_events` after it, or at the step disturbance at `disturbance_at` if that comes after the
+    event, whichever is first, else at `end_of_run`."""
+    if event is None:
+        return None
+    causes = [(at, NEXT_EVENT) for at in later_events if at > event]
+    if disturbance_at is not None and disturbance_at > event:
+        causes.append((disturbance_at, STEP_DISTURBANCE))
+    at, why = min(causes, default=(end_of_run, END_OF_RUN))
+    return Window(event, at, why) if at < end_of_run else Window(event, end_of_run, END_OF_RUN)
 
 
 @dataclass(frozen=True)
@@ -97,6 +140,7 @@ class Metrics:
     sync_components: tuple[float, ...] = ()   # the figure of each of sync.names
     task: bool = False                # the errors are the task coordinates' (not the axes')
     effort_units: tuple[str, ...] = ()
+    window: Window | None = None      # where peak_error and recovery_time are measured (None: no event)
 
     def as_dict(self) -> dict:
         sync = self.sync or spread_sync(a.unit for a in self.axes)
@@ -108,6 +152,7 @@ class Metrics:
                "sync_components": [{"name": n, "unit": u, "sync_error": v}
                                    for n, u, v in zip(sync.names, sync.units, self.sync_components)]}
         out["task_coordinates"] = [a.as_dict(name=a.coordinate) for a in self.axes] if self.task else None
+        out["recovery_window"] = self.window.as_dict() if self.window is not None else None
         return out
 
 
@@ -121,36 +166,62 @@ def _last_exit(t: np.ndarray, outside: np.ndarray) -> float:
     return float(t[idx[-1] + 1])
 
 
-def _axis(t, ek, last, constant_reference, first_event, band) -> tuple:
+def event_figures(t: np.ndarray, ek: np.ndarray, window: Window, band: float) -> tuple:
+    """(peak, recovery) of one |error| series `ek` in `window`: its largest value there, and the
+    time after the event from which it stays within `band` up to the window's end (None: it is not
+    back within the band by then; a NaN is outside). (None, None) if no sample lies in the window."""
+    inside = (t >= window.start) & (t <= window.end)
+    if not np.any(inside):
+        return None, None
+    with np.errstate(invalid="ignore"):
+        peak = float(np.max(ek[inside]))
+    if not band > 0:
+        return peak, None
+    outside = ~(ek[inside] <= band)
+    if not np.any(outside):         # never left the band: back at once (not at the first sample after the event)
+        return peak, 0.0
+    value = _last_exit(t[inside], outside) - window.start
+    return peak, (None if not np.isfinite(value) else max(0.0, value))
+
+
+def _axis(t, ek, last, constant_reference, window, band) -> tuple:
     settling = None
     if constant_reference and 0 < ek[0] < np.inf:
         value = _last_exit(t, ~(ek <= SETTLING_BAND * ek[0]))   # a NaN error is outside the band
         settling = None if not np.isfinite(value) else value
-    peak = recovery = None
-    if first_event is not None:
-        after = t >= first_event
-        peak = float(np.max(ek[after])) if np.any(after) else None
+    peak = recovery = limit = None
+    if window is not None:
         limit = band if band is not None else SETTLING_BAND * ek[0]
-        if np.any(after) and limit > 0:
-            value = _last_exit(t[after], ~(ek[after] <= limit)) - first_event
-            recovery = None if not np.isfinite(value) else max(0.0, value)
-    return settling, float(np.max(ek[last])), peak, recovery
+        peak, recovery = event_figures(t, ek, window, limit)
+    return settling, float(np.max(ek[last])), peak, recovery, limit
 
 
 def compute(t: np.ndarray, e: np.ndarray, names: list[str], constant_reference: bool,
             first_event: float | None, max_abs_tau, band: float | None = None, units=None,
-            sync: Sync | None = None, coordinates=None, effort_units=()) -> Metrics:
+            sync: Sync | None = None, coordinates=None, effort_units=(), window_end: float | None = None,
+            ended_by: str | None = None) -> Metrics:
     """t: (m,) times; e: (m, n) errors, of the axes `names` (or, given `coordinates`, of those task
-    coordinates) in `units`. `band`: the acceptance band for recovery (None: 2% of e(0)).
-    `sync`: what the sync error measures (None: the spread of the errors)."""
+    coordinates) in `units`. `first_event`: the time of the event whose peak error and recovery are
+    measured (None: none), in the window from it to `window_end` (None: the end of the run), which
+    `ended_by` names (NEXT_EVENT, STEP_DISTURBANCE; recovery_window() finds both). `band`: the band
+    for recovery (None: 2% of e(0)). `sync`: what the sync error measures (None: the spread of the errors)."""
     last = t >= t[-1] - STEADY_WINDOW
     units = list(units) if units is not None else [""] * len(names)
     coords = list(coordinates) if coordinates is not None else list(names)
-    axes = tuple(AxisMetrics(name, *_axis(t, np.abs(e[:, k]), last, constant_reference, first_event, band),
-                             unit=units[k], coordinate=coords[k]) for k, name in enumerate(names))
+    window = None
+    if first_event is not None:
+        end = float(t[-1])
+        window = (Window(first_event, window_end, ended_by or NEXT_EVENT)
+                  if window_end is not None and window_end < end else Window(first_event, end, END_OF_RUN))
+    axes = []
+    for k, name in enumerate(names):
+        settling, steady, peak, recovery, limit = _axis(t, np.abs(e[:, k]), last, constant_reference, window, band)
+        axes.append(AxisMetrics(name, settling, steady, peak, recovery, unit=units[k], coordinate=coords[k],
+                                recovery_band=limit))
+    axes = tuple(axes)
     sync = sync or spread_sync(units)
     with np.errstate(invalid="ignore"):
         s = sync.signals(e)[last]
         figures = tuple(float(np.max(s[:, j])) for j in range(s.shape[1]))
     return Metrics(axes, float(np.max(figures)) if figures else None, tuple(float(v) for v in max_abs_tau), sync,
-                   figures, coordinates is not None, tuple(effort_units))
+                   figures, coordinates is not None, tuple(effort_units), window)

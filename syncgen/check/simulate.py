@@ -94,15 +94,26 @@ def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, fl
     csv_path.unlink()
     trace = read_csv(text, d.spec.n, d.h if d.is_task else None)
     sim = d.spec.simulation
-    first_event = loss[1] if loss is not None else (sim.events[0].at if sim.events else None)
+    window = event_window(d.spec, loss, float(trace.t[-1]))
     band = d.spec.acceptance.steady_state_error_max
     names, units = coordinates(d.spec)
     task = d.is_task
     m = metrics.compute(trace.t, trace.e, [ax.name for ax in d.spec.axes], sim.reference.type == "constant",
-                        first_event, summary["max_abs_tau"], band=band, units=units,
+                        window.start if window else None, summary["max_abs_tau"], band=band, units=units,
                         sync=metrics.task_sync(d.T, names, units) if task else None,
-                        coordinates=names if task else None, effort_units=[ax.effort_unit for ax in d.spec.axes])
+                        coordinates=names if task else None, effort_units=[ax.effort_unit for ax in d.spec.axes],
+                        window_end=window.end if window else None, ended_by=window.until if window else None)
     return SimResult(trace, summary, m, text)
+
+
+def event_window(spec: Spec, loss: tuple[int, float] | None = None, end: float | None = None):
+    """The window of the run's first event (metrics.recovery_window; None: no event): the spec's
+    events, or the one `loss` that replaces them, to the next event or the step disturbance after it."""
+    sim = spec.simulation
+    step = sim.plant.step_disturbance
+    events = [loss[1]] if loss is not None else [ev.at for ev in sim.events]
+    return metrics.recovery_window(events[0] if events else None, events[1:], step.at if step else None,
+                                   sim.duration if end is None else end)
 
 
 def coordinates(spec: Spec) -> tuple[list[str], list[str]]:
@@ -208,15 +219,22 @@ def report_text(spec: Spec, result: SimResult) -> str:
     m = result.metrics
     lines = [f"{spec.name}: {spec.coupling.mode.value}, {spec.n} axes, {spec.simulation.duration:g} s simulated"]
     what = "coordinate" if m.task else "axis"
+
+    def recovery(a) -> str:       # none: an event, but not back within the band before its window ends
+        return _fmt(a.recovery_time, '.4f') if a.recovery_time is not None or m.window is None else "none"
     lines.append(f"{what:<12}{'settling [s]':>14}{'steady err':>16}{'peak err':>16}{'recovery [s]':>14}"
                  + ("" if m.task else f"{'max |effort|':>16}"))
     for k, a in enumerate(m.axes):
         row = (f"{a.coordinate or a.name:<12}{_fmt(a.settling_time, '.4f'):>14}"
                f"{_fmt(a.steady_state_error, '.3e', a.unit):>16}{_fmt(a.peak_error, '.3e', a.unit):>16}"
-               f"{_fmt(a.recovery_time, '.4f'):>14}")
+               f"{recovery(a):>14}")
         if not m.task:
             row += f"{_fmt(m.max_abs_tau[k], '.4g', spec.axes[k].effort_unit):>16}"
         lines.append(row)
+    if m.window is not None:
+        lines.append(f"peak err and recovery: {m.window.text()}; recovery: the time after the event from "
+                     "which |e| stays within the band (acceptance.steady_state_error_max, else 2% of |e(0)|) "
+                     "up to then; none: not back within it before then")
     if m.task:
         lines.append(f"{'axis':<12}{'max |effort|':>16}")
         lines += [f"{ax.name:<12}{_fmt(v, '.4g', ax.effort_unit):>16}" for ax, v in zip(spec.axes, m.max_abs_tau)]

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..spec.sensors import default_velocity_error
 from ..synthesis.law import Design, design
 from ..spec.model import Spec
 from .simulate import plant_values, run_sim
@@ -113,20 +114,41 @@ def _to_sim(d: Design, plant: dict) -> dict:
 
 
 def score(d: Design, result) -> tuple[float, dict]:
-    """The largest figure / limit over the acceptance criteria (inf when the run is not finite). The
-    torque limit is not among them: the step saturates to it by construction (verify checks that)."""
-    acc, m = d.spec.acceptance, result.metrics
+    """The largest figure / limit over the acceptance criteria (inf when the run is not finite), as verify
+    judges them: the error figures, the recovery after an event, the share of the last second at the torque
+    limit and, with sensors, the quantization ripple and the velocity estimate's error. The peak torque is
+    not among them: the step saturates to it by construction."""
+    spec, acc, m, summary = d.spec, d.spec.acceptance, result.metrics, result.summary
     figures = {"steady_state_error": max(a.steady_state_error for a in m.axes), "sync_error": m.sync_error}
     settling = [a.settling_time for a in m.axes]
     figures["settling_time"] = None if None in settling else max(settling)
     peaks = [a.peak_error for a in m.axes if a.peak_error is not None]
     figures["peak_error"] = max(peaks) if peaks else None
-    if not result.summary["finite"] or result.summary["rejected_steps"]:
+    recovery = [a.recovery_time for a in m.axes]
+    figures["recovery_time"] = None if None in recovery else max(recovery)
+    limited = [k for k, ax in enumerate(spec.axes) if ax.torque_limit is not None]
+    ratios = {}        # figure -> its ratio to its limit (figures that are fractions of a per-axis limit)
+    if limited:
+        figures["saturation"] = max(summary["saturated_fraction"][k] for k in limited)
+        ratios["saturation"] = figures["saturation"] / acc.saturation_max if acc.saturation_max else \
+            (float("inf") if figures["saturation"] > 0 else 0.0)
+    if spec.sensors is not None:
+        pp = [summary["tau_ripple_pp"][k] for k in limited]
+        allowed = [acc.torque_ripple_max * spec.axes[k].torque_limit for k in limited]
+        ratios["torque_ripple"] = max((float("inf") if v is None else v / lim for v, lim in zip(pp, allowed)),
+                                      default=0.0)
+        figures["torque_ripple_of_limit"] = ratios["torque_ripple"] * acc.torque_ripple_max if limited else None
+        verr = summary["velocity_error_rms"]
+        limits = [acc.velocity_error_max if acc.velocity_error_max is not None
+                  else default_velocity_error(spec.sensors, spec.sample_time, k) for k in range(spec.n)]
+        ratios["velocity_error"] = max(float("inf") if v is None else v / lim for v, lim in zip(verr, limits))
+        figures["velocity_error"] = max((v for v in verr if v is not None), default=None)
+    if not summary["finite"] or summary["rejected_steps"]:
         return float("inf"), figures
-    worst = 0.0
-    for key in ("settling_time", "steady_state_error", "sync_error", "peak_error"):
+    worst = max(ratios.values(), default=0.0)
+    for key in ("settling_time", "steady_state_error", "sync_error", "peak_error", "recovery_time"):
         limit = getattr(acc, f"{key}_max")
-        if limit is None:
+        if limit is None or (key == "recovery_time" and not spec.simulation.events):
             continue
         value = figures[key]
         worst = max(worst, float("inf") if value is None else value / limit)

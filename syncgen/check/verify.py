@@ -13,12 +13,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 
 from ..synthesis.law import COND_WARN, Design, design
 from ..emit import codegen
-from ..spec.model import Law, Mode, Spec
+from ..spec.model import STEADY_WINDOW, TASK_MODES, Law, Mode, Spec
 from ..toolchain.cc import CompileError, find_cc
-from . import certify, sweep as _sweep
+from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
 from .noisecheck import noise_checks
 from .result import Check, Report
@@ -126,30 +127,89 @@ def _certificate(d: Design) -> list[Check]:
     return out
 
 
+def _one_loop(spec: Spec) -> str:
+    """What losing an axis controller does in a mode with one loop, and what that mode can do about it."""
+    mode = spec.coupling.mode.value
+    left = ("disturbance compensation only (the disturbance observer's torque)" if spec.dob_gain else
+            "no torque at all (the spec has no disturbance_observer, so not even disturbance compensation)")
+    text = f"mode {mode!r} has one loop: a lost axis controller leaves that axis with {left}; "
+    if spec.coupling.mode in TASK_MODES:
+        return text + ("the task modes have no redundant loop: no other controller takes over the lost axis, "
+                       "so no loss is simulated")
+    return text + "use coupled_control for redundancy"
+
+
 def _fault_tolerance(d: Design, exe: Path) -> list[Check]:
-    """Lose each axis's tracking controller in turn, in the compiled simulation."""
+    """Lose each axis's tracking controller in turn, in the compiled simulation: at the first event
+    (or half-way), measured up to the step disturbance if that comes after the loss (metrics.Window).
+    A check fails if the run is not finite, its final error is outside the band, or (given
+    acceptance.recovery_time_max) it is not back within the band within that time."""
     spec = d.spec
     if spec.coupling.mode is not Mode.COUPLED_CONTROL:
-        return [Check("fault_tolerance", "no redundancy", "info", True, "coupling.mode",
-                      f"mode {spec.coupling.mode.value!r} has one loop: a lost axis controller leaves that axis "
-                      "with disturbance compensation only; use coupled_control for redundancy")]
+        return [Check("fault_tolerance", "no redundancy", "info", True, "coupling.mode", _one_loop(spec))]
     sim = spec.simulation
     at = sim.events[0].at if sim.events else sim.duration / 2
     band = spec.acceptance.steady_state_error_max or FAULT_BAND_DEFAULT
+    limit = spec.acceptance.recovery_time_max
+    units = [ax.position_unit for ax in spec.axes]
+    threshold = (f"<= {limit:g} s, " if limit is not None else "") + f"final <= {band:g}"
     out = []
     for k, ax in enumerate(spec.axes[:16]):
         r = run_sim(d, exe, loss=(k, at), tag=f".loss{k}")
-        final = max(a.steady_state_error for a in r.metrics.axes)
-        peak = max(a.peak_error or 0.0 for a in r.metrics.axes)
-        rec = [a.recovery_time for a in r.metrics.axes]
+        window = r.metrics.window
+        figures = [metrics.event_figures(r.trace.t, np.abs(r.trace.e[:, j]), window, band)
+                   for j in range(spec.n)]
+        peaks = [-math.inf if p is None or math.isnan(p) else p for p, _ in figures]
+        worst = int(np.argmax(peaks))
+        peak = figures[worst][0]
+        rec = [v for _, v in figures]
         recovery = None if any(v is None for v in rec) else max(rec)
-        ok = bool(r.summary["finite"]) and final <= band
-        out.append(Check(f"fault_tolerance.{ax.name}", peak, f"back within {band:g}", ok, "coupling.mode",
-                         f"lost at {at:g} s: peak error {peak:.3g} rad, back within {band:g} rad after "
-                         + (f"{recovery:.3g} s" if recovery is not None else "never (in the run)")
-                         + f", final error {final:.3g}"))
+        finals = [a.steady_state_error for a in r.metrics.axes]
+        final = max(finals)
+        ok = (bool(r.summary["finite"]) and final <= band
+              and (limit is None or (recovery is not None and recovery <= limit)))
+        end = float(r.trace.t[-1])
+        late = [spec.axes[j].name for j, v in enumerate(rec) if v is None]
+        unit, final_unit = units[worst], units[int(np.argmax(finals))]
+        back = (f"back within {band:g} {unit} after {recovery:.3g} s"
+                + (" (never outside it)" if recovery == 0 else "") if recovery is not None else
+                f"not back within {band:g} {unit} ({', '.join(late)}) before {window.until} at {window.end:g} s")
+        out.append(Check(f"fault_tolerance.{ax.name}", recovery if recovery is not None else "none", threshold, ok,
+                         "acceptance.recovery_time_max" if limit is not None else "coupling.mode",
+                         f"lost at {at:g} s; {window.text()}: peak error {_g(peak)} {unit}, {back}; "
+                         f"final error {final:.3g} {final_unit} over the last second "
+                         f"({max(0.0, end - STEADY_WINDOW):.4g} to {end:.4g} s)"))
     if spec.n > 16:
         out.append(Check("fault_tolerance.coverage", f"16 of {spec.n}", "info", True, "", "axes 0-15 simulated"))
+    return out
+
+
+def _g(value) -> str:
+    return "none" if value is None else f"{value:.3g}"
+
+
+def _recovery_acceptance(spec: Spec, m, limit: float) -> list[Check]:
+    """acceptance.recovery_time per axis, from the spec's first event to the end of its window. No event:
+    coupled_control holds the limit to every simulated loss (fault_tolerance); in another mode there is
+    nothing to recover from (the loader refuses that; a caller that did not say the mode gets it here)."""
+    path = "acceptance.recovery_time_max"
+    if m.window is None:
+        if spec.coupling.mode is Mode.COUPLED_CONTROL:
+            return []
+        return [Check("acceptance.recovery_time", "not applicable", f"<= {limit:g}", False, path,
+                      f"simulation.events is empty and mode {spec.coupling.mode.value!r} simulates no loss: "
+                      "there is no event to recover from; add an event or remove acceptance.recovery_time_max")]
+    source = ("acceptance.steady_state_error_max" if spec.acceptance.steady_state_error_max is not None
+              else "2% of |e(0)|")
+    out = []
+    for a in m.axes:
+        unit = f" {a.unit}" if a.unit else ""
+        band = f"{a.recovery_band:.3g}{unit} ({source})"
+        back = (f"back within {band} after {a.recovery_time:.4g} s" if a.recovery_time is not None else
+                f"not back within {band} before {m.window.until}")
+        out.append(Check(f"acceptance.recovery_time.{a.name}", a.recovery_time if a.recovery_time is not None
+                         else "none", f"<= {limit:g}", a.recovery_time is not None and a.recovery_time <= limit,
+                         path, f"{m.window.text()}: {back}"))
     return out
 
 
@@ -180,9 +240,12 @@ def _simulated(d: Design, result) -> list[Check]:
             value = getattr(a, figure)
             ok = value is not None and value <= limit
             out.append(Check(f"acceptance.{figure}.{a.name}", value if value is not None else "none",
-                             f"<= {limit:g}", ok, f"acceptance.{key}"))
+                             f"<= {limit:g}", ok, f"acceptance.{key}",
+                             f"the largest |e| {m.window.text()}" if figure == "peak_error" and m.window else ""))
     if acc.sync_error_max is not None:
         out += _sync_acceptance(spec, m, acc.sync_error_max)
+    if acc.recovery_time_max is not None:
+        out += _recovery_acceptance(spec, m, acc.recovery_time_max)
     return out
 
 

@@ -196,7 +196,8 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
     acceptance = read_acceptance(ctx, top.get("acceptance", {}), simulation, axes, task is not None, real,
-                                 sensors, synchronizes=coupling.mode is not Mode.TASK)
+                                 sensors, synchronizes=coupling.mode is not Mode.TASK,
+                                 redundant=coupling.mode is Mode.COUPLED_CONTROL)
     spec = Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,

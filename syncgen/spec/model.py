@@ -196,6 +196,7 @@ class Acceptance:
     torque_ripple_max: float = RIPPLE_MAX     # steady-state quantization ripple (p-p) / torque limit
     saturation_max: float = SATURATION_MAX    # fraction of the last second any axis sits at its limit
     velocity_error_max: float | None = None   # RMS of the velocity estimate's error; None: the default
+    recovery_time_max: float | None = None    # s from an event back within the band, before the next cause
 
 
 @dataclass(frozen=True)

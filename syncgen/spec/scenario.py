@@ -169,10 +169,14 @@ SENSED = ("torque_ripple_max", "velocity_error_max")     # figures of the encode
 
 
 def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str, sensors: Sensors | None,
-                    synchronizes: bool = True) -> Acceptance:
+                    synchronizes: bool = True, redundant: bool | None = None) -> Acceptance:
     """`sensors`: the top-level section (None without one): its counts bound the settling band, and
-    the ripple and velocity-error limits are measured only with it."""
-    m = Map(ctx, value, "acceptance", LIMITS + ("torque_ripple_max", "saturation_max", "velocity_error_max"))
+    the ripple and velocity-error limits are measured only with it. `redundant`: the mode is
+    coupled_control, where verify simulates the loss of each axis (so a recovery time exists without
+    an event); None: not said, known only for the task modes (never redundant), and the other modes'
+    recovery_time_max without an event is then left to verify (a failing check)."""
+    m = Map(ctx, value, "acceptance", LIMITS + ("torque_ripple_max", "saturation_max", "velocity_error_max",
+                                                 "recovery_time_max"))
     vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in LIMITS]
     for key in SENSED:
         if m.has(key) and sensors is None:
@@ -188,7 +192,11 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
         if m.has(key) and all(ax.torque_limit is None for ax in axes):
             raise ctx.error(f"acceptance.{key}", "measured only on axes with a torque_limit (it is a fraction "
                             "of it), and no axis has one")
-    acc = Acceptance(*vals, torque_ripple_max=ripple, saturation_max=saturation, velocity_error_max=velocity)
+    recovery = m.get("recovery_time_max")
+    if recovery is not None:
+        recovery = number(ctx, recovery, "acceptance.recovery_time_max", gt=0)
+    acc = Acceptance(*vals, torque_ripple_max=ripple, saturation_max=saturation, velocity_error_max=velocity,
+                     recovery_time_max=recovery)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
         _check_settling(ctx, sim, axes, task, real, sensors)
@@ -199,6 +207,11 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
     if acc.peak_error_max is not None and not sim.events:
         raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
                         "simulation.events is empty")
+    if acc.recovery_time_max is not None and not sim.events and (redundant is False or (redundant is None and task)):
+        raise ctx.error("acceptance.recovery_time_max", "measured only after an event, and simulation.events "
+                        "is empty: add one (an axis's tracking lost at some time)" +
+                        (" or drop the key; the task modes have no redundant loop, so verify simulates no loss"
+                         if task else ", or use mode coupled_control, where verify simulates the loss of each axis"))
     return acc
 
 

@@ -144,7 +144,11 @@ SCHEMA: dict = {
             "saturation_max": {"type": "number", "minimum": 0, "maximum": 1, "default": 0.01,
                                "description": "fraction of the last second an axis sits on its torque limit"},
             "velocity_error_max": {**POSITIVE, "description": "sensors only: RMS error of the velocity "
-                                   "estimate over the last second (default: one count / (Ts sqrt 6))"}}},
+                                   "estimate over the last second (default: one count / (Ts sqrt 6))"},
+            "recovery_time_max": {**POSITIVE, "description": "s: the time after an event (the first of "
+                                  "simulation.events; in coupled_control also each loss verify simulates) "
+                                  "until the error stays within the band, measured before the next event or "
+                                  "a later step disturbance; needs an event or mode coupled_control"}}},
         "sweep": {"type": "object", "additionalProperties": False, "required": ["gains"],
                   "description": "gain ranges for verify --sweep N and the pass/fail map of verify --plot DIR",
                   "properties": {

@@ -1,0 +1,19 @@
+# expect: acceptance.recovery_time_max: measured only after an event
+# expect: the task modes have no redundant loop, so verify simulates no loss
+syncgen: 1
+name: arm2
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 2.0e-3, torque_limit: 5}
+  - {name: q2, inertia: 1.0e-3, torque_limit: 5}
+disturbance_observer: {gain: 2000}
+coupling: {mode: task}
+task:
+  h: ["l1*cos(q1) + l2*cos(q1 + q2)", "l1*sin(q1) + l2*sin(q1 + q2)"]
+  constants: {l1: 0.3, l2: 0.25}
+  domain: {q1: [-1.5, 1.5], q2: [0.2, 2.8]}
+control:
+  C: [60, 60]
+  law: {type: linear, K: 20}
+  observer_gain: 2000
+acceptance: {steady_state_error_max: 1.0e-4, recovery_time_max: 0.5}  # <- error
