@@ -10,7 +10,7 @@ from click.testing import CliRunner
 from syncgen.cli import main
 
 SPEC = Path(__file__).resolve().parents[1] / "specs" / "paper4_coupled_error.yaml"
-KINDS = ("errors", "torques", "sync", "positions")
+KINDS = ("errors", "torques", "sync", "positions", "velocity")   # velocity: the spec reads encoder counts
 
 
 def test_simulate_plot_writes_pngs(tmp_path):

@@ -98,6 +98,11 @@ def test_browser_check_catches_console_errors_and_exceptions(browser, tmp_path):
 
 # --- the report -----------------------------------------------------------------------------------
 
+def plots_of(spec_path) -> int:
+    """The figures a report shows: four, and the velocity estimate's for a spec with sensors."""
+    return 4 + (load(spec_path).sensors is not None)
+
+
 def _assert_rendered(r, n_plots=4):
     assert r.errors == [], r.errors
     assert len(r.facts["images"]) == n_plots and broken_images(r.facts) == [], r.facts["images"]
@@ -129,7 +134,7 @@ def test_report_renders_and_equals_verify_json(browser, tmp_path, spec_path):
     path, report = rp.write_report(load(spec_path), out)
     assert path == out and not [p for p in tmp_path.iterdir() if p != out]     # no temporary left
     r = browser.load(out, screenshot=True)
-    _assert_rendered(r)
+    _assert_rendered(r, plots_of(spec_path))
     _assert_table_is_the_report(r.facts["checks"], report)
     assert r.screenshot[:8] == b"\x89PNG\r\n\x1a\n"
     (tmp_path / "report.png").write_bytes(r.screenshot)
@@ -158,7 +163,7 @@ def test_hostile_spec_text_is_escaped(browser, tmp_path):
     html = out.read_text()
     assert "<script" not in html.lower() and "<b id" not in html
     r = browser.load(out)
-    _assert_rendered(r)
+    _assert_rendered(r, plots_of(spec_path))
     assert r.facts["specText"] == text
     assert r.facts["description"] == "<script>console.error(1)</script><img src=x onerror=alert(2)> &amp;"
 
@@ -186,7 +191,7 @@ def test_sweep_results_are_shown(browser, tmp_path):
     assert r.returncode == 0, r.stderr
     html = out.read_text()
     assert 'id="robustness-table"' in html and "robustness.pass_rate" in html and "of 3 runs meet acceptance" in html
-    _assert_rendered(browser.load(out))
+    _assert_rendered(browser.load(out), plots_of(ROOT / "specs" / "paper4_coupled_error.yaml"))
 
 
 # --- the command: exit status, atomic write ----------------------------------------------------------
@@ -231,4 +236,4 @@ def test_cli_exit_codes_and_nothing_half_written(tmp_path):
 def test_every_example_spec_renders(browser, tmp_path, spec_path):
     out = tmp_path / f"{spec_path.stem}.html"
     rp.write_report(load(spec_path), out, dpi=60)
-    _assert_rendered(browser.load(out))
+    _assert_rendered(browser.load(out), plots_of(spec_path))

@@ -7,7 +7,7 @@
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: gantry2_sim OUT.csv [PLANT]   writes one row every 8 samples (t, ref, q, dq,
- * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
+ * tau, the controller's velocity estimate dq_est per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
  * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
  * (computed at every sample) to stdout.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
@@ -239,7 +239,7 @@ int main(int argc, char **argv)
         perror(argv[1]);
         return 2;
     }
-    fprintf(out, "t,ref_left,ref_right,q_left,q_right,dq_left,dq_right,tau_left,tau_right,status\n");
+    fprintf(out, "t,ref_left,ref_right,q_left,q_right,dq_left,dq_right,tau_left,tau_right,dq_est_left,dq_est_right,status\n");
     gantry2_init(&ctl);
     for (i = 0; i < N; i++) {
         q[i] = q_initial[i];
@@ -292,6 +292,7 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.9g", (double)ctl.velocity[i]);
             fprintf(out, ",%d\n", status);
         }
         rk4(&plant, t, q, w, tau);

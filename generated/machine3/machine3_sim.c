@@ -7,7 +7,7 @@
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: machine3_sim OUT.csv [PLANT]   writes one row every 8 samples (t, ref, q, dq,
- * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
+ * tau, the controller's velocity estimate dq_est per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
  * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
  * (computed at every sample) to stdout.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
@@ -239,7 +239,7 @@ int main(int argc, char **argv)
         perror(argv[1]);
         return 2;
     }
-    fprintf(out, "t,ref_s1,ref_s2,ref_s3,q_s1,q_s2,q_s3,dq_s1,dq_s2,dq_s3,tau_s1,tau_s2,tau_s3,status\n");
+    fprintf(out, "t,ref_s1,ref_s2,ref_s3,q_s1,q_s2,q_s3,dq_s1,dq_s2,dq_s3,tau_s1,tau_s2,tau_s3,dq_est_s1,dq_est_s2,dq_est_s3,status\n");
     machine3_init(&ctl);
     for (i = 0; i < N; i++) {
         q[i] = q_initial[i];
@@ -292,6 +292,7 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.9g", (double)ctl.velocity[i]);
             fprintf(out, ",%d\n", status);
         }
         rk4(&plant, t, q, w, tau);

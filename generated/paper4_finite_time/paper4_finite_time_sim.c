@@ -7,7 +7,7 @@
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: paper4_finite_time_sim OUT.csv [PLANT]   writes one row every 21 samples (t, ref, q, dq,
- * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
+ * tau, the controller's velocity estimate dq_est per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
  * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
  * (computed at every sample) to stdout.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
@@ -239,7 +239,7 @@ int main(int argc, char **argv)
         perror(argv[1]);
         return 2;
     }
-    fprintf(out, "t,ref_q1,ref_q2,ref_q3,ref_q4,q_q1,q_q2,q_q3,q_q4,dq_q1,dq_q2,dq_q3,dq_q4,tau_q1,tau_q2,tau_q3,tau_q4,status\n");
+    fprintf(out, "t,ref_q1,ref_q2,ref_q3,ref_q4,q_q1,q_q2,q_q3,q_q4,dq_q1,dq_q2,dq_q3,dq_q4,tau_q1,tau_q2,tau_q3,tau_q4,dq_est_q1,dq_est_q2,dq_est_q3,dq_est_q4,status\n");
     paper4_finite_time_init(&ctl);
     for (i = 0; i < N; i++) {
         q[i] = q_initial[i];
@@ -292,6 +292,7 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.9g", (double)ctl.velocity[i]);
             fprintf(out, ",%d\n", status);
         }
         rk4(&plant, t, q, w, tau);

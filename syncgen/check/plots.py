@@ -204,12 +204,32 @@ def _positions(spec: Spec, result: SimResult):
     return fig
 
 
-KINDS = (("errors", _errors), ("torques", _torques), ("sync", _sync), ("positions", _positions))
+def _velocity(spec: Spec, result: SimResult):
+    """A sensors build: the true velocity and the controller's estimate from the counts, and the estimate's
+    error (the figure noise.velocity_error judges over the last second)."""
+    tr = result.trace
+    fig, (ax, err) = _figure(2)
+    for k, axis in enumerate(spec.axes):
+        (line,) = ax.plot(tr.t, tr.dq[:, k], linewidth=1.2, label=_with_unit(f"{axis.name} true", axis.velocity_unit))
+        ax.plot(tr.t, tr.dq_est[:, k], color=line.get_color(), linestyle="--", linewidth=0.9,
+                label=f"{axis.name} estimated")
+        err.plot(tr.t, tr.dq_est[:, k] - tr.dq[:, k], color=line.get_color(), linewidth=0.8,
+                 label=_with_unit(f"{axis.name} estimate - true", axis.velocity_unit))
+    unit = _common_unit(a.velocity_unit for a in spec.axes)
+    ax.set_ylabel(f"velocity [{unit}]" if unit else "velocity (units in the legend)")
+    err.set_ylabel(f"estimate error [{unit}]" if unit else "estimate error")
+    return _finish(fig, [ax, err], spec, f"velocity estimated from the encoder counts ({spec.sensors.estimator}, "
+                   f"recorded every {spec.simulation.record_interval:g} s)")
+
+
+KINDS = (("errors", _errors), ("torques", _torques), ("sync", _sync), ("positions", _positions),
+         ("velocity", _velocity))
 
 
 def figures(spec: Spec, result: SimResult) -> dict:
-    """The four figures (matplotlib Figure objects), by kind."""
-    return {what: make(spec, result) for what, make in KINDS}
+    """The figures (matplotlib Figure objects), by kind: the velocity estimate's only for a sensors build."""
+    return {what: make(spec, result) for what, make in KINDS
+            if what != "velocity" or result.trace.dq_est is not None}
 
 
 def plot_all(spec: Spec, result: SimResult, out_dir: str | Path) -> list[Path]:

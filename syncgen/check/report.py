@@ -109,15 +109,26 @@ def _facts(spec: Spec) -> list[tuple[str, str]]:
         facts.append(("lambda", f"{c.lam:g}" + (f" ({c.formulation})" if c.formulation else "")))
     facts.append(("control law", spec.control.law.type.value + (f" (sync loop: {spec.sync.law.type.value})"
                                                                  if spec.sync else "")))
-    facts.append(("disturbance observer", "gain " + ", ".join(f"{g:g}" for g in spec.dob_gain)
-                  if spec.dob_gain else "none"))
+    facts.append(("disturbance observer", "gain " + ", ".join(f"{g:g}" for g in spec.dob_gain) if spec.dob_gain else
+                  "none: the sensors' observer estimates the disturbance" if spec.sensors is not None
+                  and spec.sensors.estimator == "observer" else "none"))
+    sn = spec.sensors
+    facts.append(("sensors", "none: the controller is given q and dq" if sn is None else
+                  f"encoder counts, {sn.estimator} estimator at " + ", ".join(sorted({f"{b:g}" for b in sn.bandwidth}))
+                  + " rad/s; " + ", ".join(sorted({f"{c:.6g} counts/{ax.position_unit}"
+                                                   for c, ax in zip(sn.counts_per_unit, spec.axes)})) + "; "
+                  + "/".join(sorted({f"{b}" for b in sn.counter_bits})) + "-bit counters"))
     if spec.task is not None:
         coords = spec.task.coordinates or ()
         facts.append(("task coordinates", ", ".join(f"{t.name} [{t.unit}]" if t.unit else t.name for t in coords)
                       or f"{spec.n} (h1..h{spec.n})"))
     acc = spec.acceptance
-    limits = [f"{k} {getattr(acc, k):g}" for k in ("settling_time_max", "steady_state_error_max",
-                                                    "sync_error_max", "peak_error_max") if getattr(acc, k) is not None]
+    keys = ["settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max", "recovery_time_max"]
+    if any(ax.torque_limit is not None for ax in spec.axes):
+        keys.append("saturation_max")
+    if spec.sensors is not None:
+        keys += ["torque_ripple_max", "velocity_error_max"]
+    limits = [f"{k} {getattr(acc, k):g}" for k in keys if getattr(acc, k) is not None]
     facts.append(("acceptance", ", ".join(limits) or "none"))
     facts.append(("spec sha256", spec.sha256))
     return facts

@@ -29,6 +29,7 @@ class Trace:
     tau: np.ndarray
     status: np.ndarray     # (m,)
     e: np.ndarray          # (m, n): q - ref, or h(q) - h_ref in the task modes
+    dq_est: np.ndarray | None = None   # (m, n): the controller's velocity estimate (a sensors build)
 
 
 @dataclass(frozen=True)
@@ -41,10 +42,12 @@ class SimResult:
 
 def read_csv(text: str, n: int, h=None) -> Trace:
     """The simulation's CSV; `h` (a casadi Function q -> h(q)) makes the errors task errors."""
-    data = np.loadtxt(text.splitlines()[1:], delimiter=",", ndmin=2)
+    lines = text.splitlines()
+    data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
     ref, q, dq, tau = (data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4))
+    dq_est = data[:, 1 + 4 * n:1 + 5 * n] if ",dq_est_" in lines[0] else None
     task = q if h is None else np.array(h.map(q.shape[0])(q.T)).T
-    return Trace(data[:, 0], ref, q, dq, tau, data[:, -1].astype(int), task - ref)
+    return Trace(data[:, 0], ref, q, dq, tau, data[:, -1].astype(int), task - ref, dq_est)
 
 
 def compile_sim(d: Design, workdir: Path, files: dict[str, bytes] | None = None, cc: str | None = None,
