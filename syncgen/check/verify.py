@@ -1,9 +1,11 @@
 """`syncgen verify`: every check with its figure, threshold and verdict.
 
 Checks, in order: static (conditioning, alpha's distance from a singular Omega, observer
-discretization and separation), compiled (strict C99 with the system compiler; the C step equal
-to the CasADi function on random inputs), simulated (the validation simulation against the
-spec's `acceptance`).
+discretization and separation), the stability certificate, compiled (strict C99 with the system
+compiler; the C step, and with sensors <name>_step_counts, equal to the CasADi function:
+equivalence.py), simulated (the validation simulation against the spec's `acceptance`; with sensors
+the quantization noise checks of noisecheck.py), the fault tolerance of coupled control, and the
+optional sweep and gain map.
 """
 
 from __future__ import annotations
@@ -130,7 +132,9 @@ def _certificate(d: Design) -> list[Check]:
 def _one_loop(spec: Spec) -> str:
     """What losing an axis controller does in a mode with one loop, and what that mode can do about it."""
     mode = spec.coupling.mode.value
+    observer = spec.sensors is not None and spec.sensors.estimator == "observer"
     left = ("disturbance compensation only (the disturbance observer's torque)" if spec.dob_gain else
+            "disturbance compensation only (the sensors' observer's disturbance estimate)" if observer else
             "no torque at all (the spec has no disturbance_observer, so not even disturbance compensation)")
     text = f"mode {mode!r} has one loop: a lost axis controller leaves that axis with {left}; "
     if spec.coupling.mode in TASK_MODES:

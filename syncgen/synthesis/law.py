@@ -16,6 +16,10 @@ estimate then obeys exactly  that[k+1] = e^(-l Ts) that[k] + (1 - e^(-l Ts)) d  
 integrator under a held torque (derivation in docs/derivation.md), for every l > 0.
 Until a state has `started` (its first step after init or re-enable) its estimate is taken as zero
 and its observer state set to match: a bumpless start.
+
+With a `sensors` section the velocity estimator (estimator.py) runs before the law: `Design.step_counts`
+is the two composed, fed the measured position and its change; with an `observer` estimator and no
+disturbance_observer, its disturbance estimate is the law's tauhat (an input, `dist`, zero in `step`).
 """
 
 from __future__ import annotations
