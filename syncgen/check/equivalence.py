@@ -102,22 +102,28 @@ def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray]:
     return y, dy
 
 
+def _random_state(d: Design, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A random controller state (x, started, enabled) as the checks draw it, x in the real type."""
+    x = rng.normal(0, 10, d.n_states)
+    started = rng.integers(0, 2, d.n_states).astype(float)
+    en = (rng.random(d.spec.n) < 0.85).astype(float)
+    return (x.astype(np.float32).astype(float) if d.spec.real == "float" else x), started, en
+
+
 def equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
     """The compiled C step against the CasADi function on random states and inputs."""
     ctl = ccontroller.load(build_dir, cc=find_cc())
     rng = np.random.default_rng(seed)
-    n, nx = d.spec.n, d.n_states
+    n = d.spec.n
     rows, got, ok = [], [], []
     for _ in range(EQUIVALENCE_SAMPLES):
-        x = rng.normal(0, 10, nx)
-        started = rng.integers(0, 2, nx).astype(float)
-        en = (rng.random(n) < 0.85).astype(float)
+        x, started, en = _random_state(d, rng)
         q, dq, ref, dref = (rng.normal(0, s, n) for s in (2.0, 5.0, 2.0, 5.0))
         if d.is_task:      # inside the domain, where the step computes (elsewhere it returns status 2)
             q = np.array([rng.uniform(lo, hi) if np.isfinite(lo) and np.isfinite(hi) else v
                           for (lo, hi), v in zip(d.spec.task.domain, q)])
         if d.spec.real == "float":
-            x, q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (x, q, dq, ref, dref))
+            q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (q, dq, ref, dref))
         ctl.set_state(x, started, en)
         status, tau_c = ctl.step(q, dq, ref, dref)
         nl = d.n_law_states
@@ -133,15 +139,13 @@ def equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
 
 def _random_counts(d: Design, ctl, rng) -> Check:
     """step_counts against the CasADi count path on random states, counter values and moves (wrapping)."""
-    n, nx = d.spec.n, d.n_states
+    n = d.spec.n
     rows, got, ok = [], [], []
     for _ in range(EQUIVALENCE_SAMPLES):
-        x = rng.normal(0, 10, nx)
-        started = rng.integers(0, 2, nx).astype(float)
-        en = (rng.random(n) < 0.85).astype(float)
+        x, started, en = _random_state(d, rng)
         ref, dref = rng.normal(0, 2.0, n), rng.normal(0, 5.0, n)
         if d.spec.real == "float":
-            x, ref, dref = (v.astype(np.float32).astype(float) for v in (x, ref, dref))
+            ref, dref = (v.astype(np.float32).astype(float) for v in (ref, dref))
         ctl.set_state(x, started, en)
         last = rng.integers(0, 1 << 32, n)
         for i in range(n):
