@@ -1,7 +1,8 @@
 """The controller as an FMI 2.0 co-simulation FMU (`syncgen build SPEC --fmu`: `<name>.fmu`).
 
 The FMU wraps the same generated `<name>.c` and `<name>.h` (their bytes, unchanged) with
-`<name>_fmu.c` (templates/fmu/): inputs `q.<axis>`, `dq.<axis>`, `ref.<axis>`, `dref.<axis>` and
+`<name>_fmu.c` (templates/fmu/fmu.c.j2: life cycle and stepping, including fmu_variables.c.j2, the
+value access, and fmu_unsupported.c.j2, the refused functions): inputs `q.<axis>`, `dq.<axis>`, `ref.<axis>`, `dref.<axis>` and
 `tracking.<axis>` (Boolean), outputs `tau.<axis>`, `status` (the last step's) and `steps` (controller
 steps since instantiation or reset), units from each axis's `motion`. A communication step must be
 an integer multiple k of the sample time; it runs the step k times with the inputs held, counting
@@ -62,7 +63,7 @@ if TYPE_CHECKING:                     # the type only: emission never imports th
 FMI_HEADERS = ("fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h")
 PLATFORM = "linux64"
 STEP_ULPS = 4          # ulps of the communication points, in sample times, that h / Ts may be off an integer
-TEMPLATES = ("fmu.c.j2", "modelDescription.xml.j2", "buildDescription.xml.j2")
+TEMPLATES = ("fmu.c.j2", "fmu_variables.c.j2", "fmu_unsupported.c.j2", "modelDescription.xml.j2", "buildDescription.xml.j2")
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)      # no timestamps: the same build gives the same archive
 # SI base-unit exponents (FMI 2.0 BaseUnit attributes) of the units the axes' motion gives
 _BASE_UNITS = {
