@@ -4,21 +4,29 @@ velocity estimate's error, all from the validation simulation's summary."""
 
 from __future__ import annotations
 
-import math
-
 from ..spec.sensors import default_velocity_error
 from ..synthesis.law import Design
 from . import noise
 from .result import Check
 
 
-def _regime(rms: float, white: float | None, hunting: float | None) -> str:
-    """The simulated RMS as a multiple of the nearer analytic figure (on a log scale), e.g. '0.91 x hunting'."""
-    figures = [(name, v) for name, v in (("white", white), ("hunting", hunting)) if v]
-    if not figures or rms <= 0:
-        return "none"
-    name, v = min(figures, key=lambda nv: abs(math.log(rms / nv[1])))
-    return f"{rms / v:.2f} x {name}"
+PREDICTION_FACTOR = 2.0     # a simulated ripple beyond this multiple of the prediction is not quantization's
+
+
+def _figure(d: Design, k: int, found: list | None) -> str:
+    """What the analytic figure of axis k is, in words."""
+    if not noise.at_rest(d.spec):
+        return "white quantization noise (count^2/12 per encoder) through the linearized loop: the axes move"
+    mine = [h for h in (found or []) if h.torque_rms[k] > 0]
+    if not found:
+        return "no hunt: every encoder rests on a count (the reference puts the axes on one), no ripple"
+    if not mine:
+        return "no hunting encoder reaches this axis's torque"
+    top = max(mine, key=lambda h: h.torque_rms[k])
+    others = f", and {len(mine) - 1} more encoder(s) hunting" if len(mine) > 1 else ""
+    return (f"at standstill {d.spec.axes[top.encoder].name}'s encoder hunts between two counts at "
+            f"{top.frequency:.0f} Hz ({top.duty:.2f} of the time on the upper one, the position swinging "
+            f"{top.amplitude:.3f} count; the relay's describing function in the linearized loop){others}")
 
 
 def noise_checks(d: Design, result) -> list[Check]:
@@ -26,8 +34,8 @@ def noise_checks(d: Design, result) -> list[Check]:
     linearized loop's two analytic figures alongside, and the gains that drive the ripple when it is too
     large)."""
     spec, acc, summary = d.spec, d.spec.acceptance, result.summary
-    white = noise.predicted_ripple(d)
-    hunt = noise.hunting_ripple(d)
+    predicted, found = noise.prediction(d)
+    white = noise.white_ripple(d) if found is not None else None     # at rest: shown, not the prediction
     out, driving = [], None
     for k, ax in enumerate(spec.axes):
         pp, rms, unit = summary["tau_ripple_pp"][k], summary["tau_ripple_rms"][k], ax.effort_unit
@@ -35,11 +43,10 @@ def noise_checks(d: Design, result) -> list[Check]:
             out.append(Check(f"noise.torque_ripple.{ax.name}", "not finite", "finite", False,
                              "acceptance.torque_ripple_max", "the simulated torque was not finite over the last second"))
             continue
-        w = None if white is None else float(white[k])
-        h, f = (None, None) if hunt is None else (float(hunt[0][k]), float(hunt[1][k]))
-        figures = ("the loop has no stationary ripple (not stable)" if w is None or h is None else
-                   f"analytic RMS {w:.3g} {unit} moving through counts (white quantization noise) to {h:.3g} {unit} "
-                   f"hunting between two counts at {f:.0f} Hz")
+        p = None if predicted is None else float(predicted[k])
+        figures = ("the loop has no stationary ripple (not stable)" if p is None else
+                   f"predicted RMS {p:.3g} {unit}" + ("" if white is None else
+                   f" at standstill; the white-noise figure, right while the axes move, {white[k]:.3g} {unit}"))
         what = f"peak to peak over the last second (RMS {rms:.3g} {unit}; {figures})"
         if ax.torque_limit is None:
             out.append(Check(f"noise.torque_ripple.{ax.name}", pp, "info", True, "acceptance.torque_ripple_max",
@@ -48,20 +55,22 @@ def noise_checks(d: Design, result) -> list[Check]:
             limit = acc.torque_ripple_max * ax.torque_limit
             ok = pp <= limit
             detail = what + f"; limit {acc.torque_ripple_max:g} x the torque limit {ax.torque_limit:g} {unit}"
-            if not ok and white is not None:
+            if not ok and predicted is not None:
                 if driving is None:
-                    driving = noise.drivers(d, white)
+                    driving = noise.drivers(d, predicted)
                 strong = [x for x in driving[k] if abs(x.elasticity) >= noise.ELASTICITY_MIN][:noise.DRIVERS_SHOWN]
                 if strong:
                     detail += "; " + "; ".join(x.advice for x in strong)
             out.append(Check(f"noise.torque_ripple.{ax.name}", pp, f"<= {limit:.4g}", ok,
                              "acceptance.torque_ripple_max", detail))
-        if w and h:
-            out.append(Check(f"noise.prediction.{ax.name}", _regime(rms, w, h), "info", True, "sensors",
-                             f"the simulated ripple RMS {rms:.3g} {unit} against the analytic figures: {w:.3g} (white "
-                             f"noise, the axis moving through counts) and {h:.3g} (hunting between two counts at "
-                             f"{f:.0f} Hz, standstill); well above both, something else than quantization (friction, "
-                             "saturation) makes the ripple"))
+        if p is not None:
+            ratio = f"{rms / p:.2f} x predicted" if p > 0 else "none predicted"
+            beyond = p > 0 and rms > PREDICTION_FACTOR * p
+            out.append(Check(f"noise.prediction.{ax.name}", ratio, "info", True, "sensors",
+                             f"the simulated ripple RMS {rms:.3g} {unit}, the analytic {p:.3g} {unit}: "
+                             + _figure(d, k, found)
+                             + ("; more than twice the prediction: something other than the encoders' resolution "
+                                "(friction, saturation, the reference's transients) makes the ripple" if beyond else "")))
     for k, ax in enumerate(spec.axes):
         err = summary["velocity_error_rms"][k]
         if err is None:
