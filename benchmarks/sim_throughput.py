@@ -32,7 +32,7 @@ import numpy_loop
 
 _NO_ROWS = ("if (k % RECORD_EVERY == 0 || k == STEPS) {", "if (0) {")
 _NO_TANH = ("tanh(w[k] / COULOMB_WIDTH)", "(w[k] / COULOMB_WIDTH)")
-_EULER = ("rk4(&plant, t, q, w, tau);",
+_EULER = ("rk4(&plant, &broken, t, q, w, tau);",
           "(void)rk4; for (i = 0; i < N; i++) { w[i] += TS * tau[i] / plant.inertia[i]; q[i] += TS * w[i]; }")
 VARIANTS = {"no CSV rows": (_NO_ROWS,), "no CSV rows, no tanh": (_NO_ROWS, _NO_TANH),
             "controller alone (Euler plant, no CSV rows)": (_NO_ROWS, _EULER)}

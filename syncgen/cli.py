@@ -141,7 +141,7 @@ def simulate(spec: Path, as_json: bool, plot_dir: Path | None, csv_path: Path | 
     if csv_path:
         written.append(_run(as_json, lambda: sim.write_csv(result, csv_path)))
     if as_json:
-        click.echo(_json(result.metrics.as_dict()))
+        click.echo(_json(result.as_dict(s)))
         return
     click.echo(sim.report_text(s, result))
     for path in written:

@@ -370,3 +370,36 @@ def test_counts_client(cc, counts_builds, tmp_path):
     assert r["homing_ignored_cases"] == 6 and r["homing_failures"] == 0, r
 
     assert proc.returncode == 0 and r["failures"] == 0, r["failed"]
+
+
+# tests/client/supervision_client.c drives a supervised controller (<name>_step, exact q and dq) on a
+# beam of its own, loses drive 0 at speed and checks the trip: no false trip before the loss, status 3
+# within 5 ms and latched after it, the sync or following-error bit (no encoder bit: no counts), the brake
+# torque -sat(m r dq) at every step after the trip, both carriages at rest within 0.5 s, a NaN while
+# latched still status 1 with zero torque and the flags unchanged, and clear_fault letting it run again.
+SUPERVISION_CLIENT_C = CLIENT_DIR / "supervision_client.c"
+SUPERVISION_STEM = "client_supervised"
+
+
+@pytest.mark.parametrize("cc", COMPILERS)
+def test_supervision_client(cc, tmp_path):
+    if shutil.which(cc) is None:
+        pytest.fail(f"{cc} is not installed: the client is compiled with gcc and clang")
+    spec = yaml.safe_load((SPEC_DIR / f"{SUPERVISION_STEM}.yaml").read_text())
+    name = spec["name"]
+    _cli_build(SPEC_DIR / f"{SUPERVISION_STEM}.yaml", tmp_path / "b")
+    exe = tmp_path / f"supervision_client_{cc}"
+    cmd = [cc, *CFLAGS, "-I", str(tmp_path / "b" / name), f'-DHDR="{name}.h"', f"-DPFX={name}",
+           f"-DUPFX={name.upper()}", str(SUPERVISION_CLIENT_C), str(tmp_path / "b" / name / f"{name}.c"), "-lm",
+           "-o", str(exe)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, f"{' '.join(cmd)}\n{proc.stdout}\n{proc.stderr}"
+    sup, ax = spec["supervision"], spec["axes"][0]
+    proc = subprocess.run([str(exe), f"mass={ax['inertia']}", f"limit={ax['torque_limit']}",
+                           f"rate={sup['brake_rate']}"], capture_output=True, text=True, timeout=60)
+    assert proc.returncode in (0, 1), f"client crashed or misused (rc {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    r = json.loads([ln for ln in proc.stdout.splitlines() if ln.startswith("{")][-1])
+    print(f"\n{SUPERVISION_STEM} [{cc}]: {json.dumps(r)}")
+    assert 0 < r["trip_ms"] <= 5.0 and r["flags"] & 0x2, r
+    assert 0 < r["rest_after"] <= 0.5, r
+    assert r["ok"], r

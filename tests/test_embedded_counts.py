@@ -50,14 +50,20 @@ Q0 = (0.3, -0.2)                                # the driver's start positions (
 LIMIT = 2.0
 
 
-@pytest.fixture(scope="module")
-def counts_build(tmp_path_factory):
+# the same controller supervised (limits the run stays within: the supervisor's comparisons, timer and
+# flags run on the target at every step, bit for bit as on x86; its trips are tested on the host)
+SUPERVISED = SPEC + "supervision: {following_error: 0.5, count_jump: 2000, sync_effort: {fraction: 1.5, time: 0.1}}\n"
+
+
+@pytest.fixture(scope="module", params=["plain", "supervised"])
+def counts_build(tmp_path_factory, request):
     tmp = tmp_path_factory.mktemp("counts")
     path = tmp / "emb_counts.yaml"
-    path.write_text(SPEC)
+    path.write_text(SPEC if request.param == "plain" else SUPERVISED)
     out = syncgen.build(syncgen.load_spec(path), tmp / "out")
     code = (out / "emb_counts.c").read_text()
     assert "emb_counts_step_counts(" in code and "uint32_t" in code
+    assert ("emb_counts__supervise(" in code) == (request.param == "supervised")
     # at most correctly rounded libm calls (the same result in newlib and glibc): the basis of the
     # bit-for-bit comparison below
     code = re.sub(r"/\*.*?\*/", " ", code, flags=re.S)

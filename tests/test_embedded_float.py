@@ -15,7 +15,8 @@ from conftest import ROOT, SPECS
 from embedded import harness
 
 # float variants of these committed specs (every mode and law) are built into a tmp dir
-VARIANTS = ["paper4_coupled_error", "paper4_coupled_control", "paper4_sync", "paper4_sliding", "machine3"]
+VARIANTS = ["paper4_coupled_error", "paper4_coupled_control", "paper4_sync", "paper4_sliding", "machine3",
+            "gantry2_supervised"]
 MATH = ("exp", "log", "sqrt", "sin", "cos", "tan", "asin", "acos", "atan", "floor", "ceil", "fabs", "erf",
         "sinh", "cosh", "tanh", "log1p", "expm1", "pow", "fmod", "fmin", "fmax", "atan2", "copysign", "hypot")
 ENCODER_COUNT = 1.0 / 14016.0        # rad: one count of the paper's rig's encoder (7.1e-5 rad)

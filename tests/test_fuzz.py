@@ -86,8 +86,9 @@ def _domain(build_dir: Path, name: str) -> list[str]:
 
 def compile_driver(build_dir: Path, name: str, exe: Path, controller: Path | None = None,
                    nan_probe: bool = False) -> None:
+    supervised = f"#define {name.upper()}_FAULT 3" in (build_dir / f"{name}.h").read_text()
     cmd = [_clang(), *FLAGS, f"-I{build_dir}", f'-DHDR="{name}.h"', f"-DPFX={name}", f"-DUPFX={name.upper()}",
-           *_domain(build_dir, name)]
+           *_domain(build_dir, name), *(["-DFUZZ_SUPERVISED"] if supervised else [])]
     if nan_probe:
         cmd += ["-DNAN_PROBE", "-include", str(FUZZ_DIR / "nan_probe.h")]
         # the emitter writes a saturation against a constant as a select, (x < c) ? x : c, which
@@ -146,8 +147,10 @@ def test_fuzz_step(name, spec_path, tmp_path, figure):
     assert summary["n_axes"] == len(spec["axes"])
     assert summary["real"] == spec.get("real", "double")
     # the run exercised both outcomes and the switches, not just one branch
-    assert summary["ok"] >= CALLS // 10 and summary["rejected"] >= CALLS // 10
-    assert summary["ok"] + summary["rejected"] == summary["calls"]
+    # (a supervised build trips on most plausible draws, whose errors reach 1e4: status 3, cleared at once)
+    computed = summary["ok"] + summary["faults"]
+    assert computed >= CALLS // 10 and summary["rejected"] >= CALLS // 10 and summary["ok"] >= CALLS // 200
+    assert summary["ok"] + summary["rejected"] + summary["faults"] == summary["calls"]
     assert summary["set_tracking_calls"] >= CALLS // 50 and summary["out_of_range_axes"] > 0
     if any(v != "inf" for v in limits):
         assert summary["saturated_torques"] > 0, "no call reached the torque limit: the limit check is untested"

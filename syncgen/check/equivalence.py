@@ -22,12 +22,64 @@ EQUIVALENCE_SAMPLES = 200
 TRAJECTORY_STEPS = 3000
 
 
+def _function(d: Design, counts: bool):
+    """What the C step is compared with: the step or the count path, supervised when the spec says so (its
+    inputs then end with the flags, the sync-effort timer and the counts moved; its outputs with the next
+    flags and timer)."""
+    if d.supervised is not None:
+        return d.supervised_counts if counts else d.supervised
+    return d.step_counts if counts else d.step
+
+
+def _calm(d: Design, rng) -> bool:
+    """Whether this draw keeps the supervisor quiet (half the draws of a supervised design): no flag set,
+    errors and count moves within the limits; the other half trip it, or find it tripped."""
+    return d.supervisor is not None and bool(rng.random() < 0.5)
+
+
+def _supervision_rows(d: Design, ctl, rng, moved, calm: bool) -> tuple:
+    """Random supervisor flags and timer written into the C state, as extra inputs (flags, timer, moved)."""
+    if d.supervisor is None:
+        return ()
+    flags = np.zeros(d.supervisor.n_flags) if calm else (rng.random(d.supervisor.n_flags) < 0.2).astype(float)
+    effort = d.spec.supervision.sync_effort
+    timer = np.array([rng.uniform(0, 1.2 * effort.time) if effort else 0.0])
+    if d.spec.real == "float":
+        timer = timer.astype(np.float32).astype(float)
+    st = ctl.get_state()
+    ctl.set_state(st["x"], st["started"], st["enabled"], flags, timer)
+    return flags, timer, np.asarray(moved, dtype=float)
+
+
+def _calm_reference(d: Design, rng, q, ref):
+    """A reference within half the following-error limit of q (the supervisor quiet), else `ref`."""
+    sup = d.spec.supervision
+    if sup is None or sup.following_error is None or d.is_task:
+        return ref
+    limit = 0.5 * np.array(sup.following_error)
+    if sup.sync_error is not None:
+        limit = np.minimum(limit, 0.25 * sup.sync_error)
+    return q + rng.uniform(-1, 1, d.spec.n) * limit
+
+
+def _outputs(d: Design, tau, st: dict, counts: bool) -> np.ndarray:
+    """The C step's outputs in the compared function's order, from its torque and new state."""
+    x = st["x"] if counts else st["x"][:d.n_law_states]
+    extra = [st["flags"], st["effort_time"]] if d.supervisor is not None else []
+    return np.concatenate([tau, x, *extra])
+
+
+def _ok(d: Design, status: int) -> bool:
+    """A step the compared function describes: computed (0), or a latched fault's safe output (3)."""
+    return status == 0 or (d.supervisor is not None and status == 3)
+
+
 def _against_bound(d: Design, rows: list[tuple], got: list[np.ndarray], ok: list[bool],
                    counts: bool = False) -> tuple[float, float]:
-    """The C step's outputs `got` against d.step (d.step_counts with `counts`) at the same inputs `rows`:
+    """The C step's outputs `got` against the design's function (`_function`) at the same inputs `rows`:
     (worst difference / its rounding-error bound, largest difference relative to max(|value|, 1)). A step
     that refused its inputs (ok False) is an infinite difference."""
-    fun = d.step_counts if counts else d.step
+    fun = _function(d, counts)
     args = [np.array([r[j] for r in rows], dtype=float) for j in range(len(rows[0]))]
     _, bounds = roundoff.bounds(fun, args, d.spec.real)
     bound = np.hstack(bounds)
@@ -57,23 +109,30 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
         else np.array(r.value)
     ctl.init()
     q, w = np.array(spec.simulation.initial_position or [0.0] * n, dtype=float), np.zeros(n)
-    ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + 0.1, ref)   # start off the reference
+    sup = spec.supervision
+    # start off the reference (within the supervisor's limits: the trajectory is the law's, the random
+    # draws cover the faults)
+    offset = 0.1 if sup is None or sup.following_error is None else 0.5 * min(sup.following_error)
+    ref = np.where(np.abs(ref - np.array(d.h(q)).ravel()) < 1e-3, ref + offset, ref)
     rows, got, ok = [], [], []
     as_c = lambda v: np.asarray(v, dtype=ctl.dtype)     # noqa: E731  what the C step receives (exact in its type)
     nl = d.n_law_states
     for _ in range(TRAJECTORY_STEPS):
         st = ctl.get_state()
+        sup_in = (st["flags"], st["effort_time"]) if d.supervisor is not None else ()
         if d.step_counts is None:
             status, tau = ctl.step(q, w, ref, np.zeros(n))
-            rows.append((st["x"], st["started"], st["enabled"], as_c(q), as_c(w), as_c(ref), np.zeros(n)))
-            got.append(np.concatenate([tau, ctl.get_state()["x"][:nl]]))
+            rows.append((st["x"][:nl], st["started"][:nl], st["enabled"], as_c(q), as_c(w), as_c(ref), np.zeros(n))
+                        + (sup_in + (np.zeros(n),) if sup_in else ()))
+            got.append(_outputs(d, tau, ctl.get_state(), counts=False))
         else:                             # the count path, fed the encoder's counts of q
             counts = np.floor(q * np.array(spec.sensors.counts_per_unit) + 0.5).astype(np.int64)
-            y, dy = _count_inputs(d, st, counts)
+            y, dy, moved = _count_inputs(d, st, counts)
             status, tau = ctl.step_counts(counts, ref, np.zeros(n))
-            rows.append((st["x"], st["started"], st["enabled"], y, dy, as_c(ref), np.zeros(n)))
-            got.append(np.concatenate([tau, ctl.get_state()["x"]]))
-        ok.append(status == 0)
+            rows.append((st["x"], st["started"], st["enabled"], y, dy, as_c(ref), np.zeros(n))
+                        + (sup_in + (moved,) if sup_in else ()))
+            got.append(_outputs(d, tau, ctl.get_state(), counts=True))
+        ok.append(_ok(d, status))
         acc = tau.astype(float) / a
         q, w = q + ts * w + 0.5 * ts * ts * acc, w + ts * acc
         if spec.real == "float":
@@ -84,11 +143,11 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
                               counts=d.step_counts is not None)
 
 
-def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray]:
-    """The y and dy that <name>_step_counts computes from `counts` in state `st`, in its real type (the
-    modular difference, direction, travel and home as controller.c.j2 does them)."""
+def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The y, dy and counts moved that <name>_step_counts computes from `counts` in state `st`, in its real
+    type (the modular difference, direction, travel and home as controller.c.j2 does them)."""
     sn, real = d.spec.sensors, np.float32 if d.spec.real == "float" else np.float64
-    y, dy = np.zeros(d.spec.n), np.zeros(d.spec.n)
+    y, dy, mv = np.zeros(d.spec.n), np.zeros(d.spec.n), np.zeros(d.spec.n)
     for i in range(d.spec.n):
         mask, half = (1 << sn.counter_bits[i]) - 1, 1 << (sn.counter_bits[i] - 1)
         c, last = int(counts[i]) % (1 << 32), int(st["counts"][i])
@@ -96,10 +155,11 @@ def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray]:
         moved = (u if u < half else -(mask - u) - 1) if st["counting"] else 0
         count = real(1.0 / sn.counts_per_unit[i])
         dy[i] = real(moved) * count
+        mv[i] = real(moved)
         hi, lo = divmod(int(st["travel"][i]) + moved, 1 << 24)      # the two words the C keeps
         words = real(real(real(hi) * real(1 << 24)) + real(lo))
         y[i] = real(real(st["home"][i]) + real(words * count))
-    return y, dy
+    return y, dy, mv
 
 
 def _random_state(d: Design, rng) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -122,14 +182,18 @@ def equivalence(d: Design, build_dir: Path, seed: int = 1) -> list[Check]:
         if d.is_task:      # inside the domain, where the step computes (elsewhere it returns status 2)
             q = np.array([rng.uniform(lo, hi) if np.isfinite(lo) and np.isfinite(hi) else v
                           for (lo, hi), v in zip(d.spec.task.domain, q)])
+        ctl.set_state(x, started, en)
+        calm = _calm(d, rng)
+        sup_in = _supervision_rows(d, ctl, rng, np.zeros(n), calm)
+        if calm:
+            ref = _calm_reference(d, rng, q, ref)
         if d.spec.real == "float":
             q, dq, ref, dref = (v.astype(np.float32).astype(float) for v in (q, dq, ref, dref))
-        ctl.set_state(x, started, en)
         status, tau_c = ctl.step(q, dq, ref, dref)
         nl = d.n_law_states
-        rows.append((x[:nl], started[:nl], en, q, dq, ref, dref))
-        got.append(np.concatenate([tau_c, ctl.get_state()["x"][:nl]]))
-        ok.append(status == 0)
+        rows.append((x[:nl], started[:nl], en, q, dq, ref, dref) + sup_in)
+        got.append(_outputs(d, tau_c, ctl.get_state(), counts=False))
+        ok.append(_ok(d, status))
     out = [_equivalence_check("equivalence.random_inputs", d, rows, got, ok,
                               f"{EQUIVALENCE_SAMPLES} random states and inputs")]
     if d.step_counts is not None:
@@ -153,12 +217,21 @@ def _random_counts(d: Design, ctl, rng) -> Check:
             ctl.set_travel(i, int(rng.integers(-10 ** 9, 10 ** 9)))
             ctl.state.home[i] = float(rng.normal(0, 1.0))
         ctl.state.counting = 1
-        counts = last + rng.integers(-2000, 2000, n)
+        calm = _calm(d, rng)
+        jump = d.spec.supervision.count_jump if calm and d.spec.supervision.count_jump else None
+        counts = last + (rng.integers(-2000, 2000, n) if jump is None else
+                         np.array([rng.integers(-j, j + 1) for j in jump]))
         st = ctl.get_state()
-        y, dy = _count_inputs(d, st, counts)
+        y, dy, moved = _count_inputs(d, st, counts)
+        sup_in = _supervision_rows(d, ctl, rng, moved, calm)
+        if calm:
+            q = np.array(d.estimator.function(x[d.n_law_states:], y, dy)[0]).ravel()
+            ref = _calm_reference(d, rng, q, ref)
+            if d.spec.real == "float":
+                ref = ref.astype(np.float32).astype(float)
         status, tau_c = ctl.step_counts(counts, ref, dref)
-        rows.append((x, started, en, y, dy, ref, dref))
-        got.append(np.concatenate([tau_c, ctl.get_state()["x"]]))
-        ok.append(status == 0)
+        rows.append((x, started, en, y, dy, ref, dref) + sup_in)
+        got.append(_outputs(d, tau_c, ctl.get_state(), counts=True))
+        ok.append(_ok(d, status))
     return _equivalence_check("equivalence.counts_random", d, rows, got, ok,
                               f"{EQUIVALENCE_SAMPLES} random states, counter values and moves", counts=True)

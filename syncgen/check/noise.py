@@ -54,11 +54,12 @@ def _expm(M: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(M, 1)
     s = max(0, int(np.ceil(np.log2(norm))) + 1) if norm > 0 else 0
     X, E, T = M / 2.0 ** s, np.eye(len(M)), np.eye(len(M))
-    for k in range(1, TAYLOR_TERMS):
-        T = T @ X / k
-        E = E + T
-    for _ in range(s):
-        E = E @ E
+    with np.errstate(all="ignore"):        # a plant too stiff for double: non-finite, refused by _stable
+        for k in range(1, TAYLOR_TERMS):
+            T = T @ X / k
+            E = E + T
+        for _ in range(s):
+            E = E @ E
     return E
 
 
@@ -107,9 +108,14 @@ def quantization_loop(d: Design, resting: bool, opened: int | None = None):
     return tuple(np.array(m) for m in f(z0, np.zeros(n)))
 
 
+def _stable(A: np.ndarray) -> bool:
+    """Every eigenvalue inside the unit circle (a plant too stiff for double gives a non-finite A: not)."""
+    return bool(np.all(np.isfinite(A))) and float(np.max(np.abs(np.linalg.eigvals(A)))) < 1.0
+
+
 def stationary_covariance(A: np.ndarray, Q: np.ndarray) -> np.ndarray | None:
     """P = A P A^T + Q by doubling (P = sum A^k Q A^k^T); None if it does not converge (|z| >= 1)."""
-    if np.max(np.abs(np.linalg.eigvals(A))) >= 1.0:
+    if not _stable(A):
         return None
     P, Ak = Q.copy(), A.copy()
     for _ in range(DOUBLINGS_MAX):
@@ -197,7 +203,7 @@ def hunts(d: Design) -> list[Hunt] | None:
     nyquist = 0.5 / ts
     grid = np.geomspace(1.0, 0.999 * nyquist, FREQUENCIES)
     shares = duty(spec, rest_position(d))
-    if np.max(np.abs(np.linalg.eigvals(quantization_loop(d, True)[0]))) >= 1.0:
+    if not _stable(quantization_loop(d, True)[0]):
         return None
     found = []
     for j in range(n):

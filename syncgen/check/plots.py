@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import EnvironmentProblem
 from ..spec.model import Spec
+from . import supervision
 from .metrics import Metrics
 from .simulate import SimResult, check_outputs, write_file
 
@@ -38,7 +39,8 @@ def _figure(rows: int = 1):
 def _marks(spec: Spec) -> list[tuple[float, str, str]]:
     """(time, label, colour) of every event and of the step disturbance, in time order."""
     sim = spec.simulation
-    marks = [(ev.at, f"axis {ev.axis} ({spec.axes[ev.axis].name}) {ev.tracking}", "tab:red")
+    marks = [(ev.at, f"axis {ev.axis} ({spec.axes[ev.axis].name}) "
+              + (ev.tracking if ev.tracking is not None else ev.fault.replace("_", " ")), "tab:red")
              for ev in sim.events]
     if sim.plant.step_disturbance is not None:
         marks.append((sim.plant.step_disturbance.at, "step disturbance", "tab:gray"))
@@ -227,9 +229,20 @@ KINDS = (("errors", _errors), ("torques", _torques), ("sync", _sync), ("position
 
 
 def figures(spec: Spec, result: SimResult) -> dict:
-    """The figures (matplotlib Figure objects), by kind: the velocity estimate's only for a sensors build."""
-    return {what: make(spec, result) for what, make in KINDS
-            if what != "velocity" or result.trace.dq_est is not None}
+    """The figures (matplotlib Figure objects), by kind: the velocity estimate's only for a sensors build;
+    with a supervision section the supervisor's trip is marked on each."""
+    out = {what: make(spec, result) for what, make in KINDS
+           if what != "velocity" or result.trace.dq_est is not None}
+    trip = supervision.figures(spec, result.summary)
+    if trip is not None and trip.trip_time is not None:
+        label = f"supervisor trip ({supervision.flag_names(trip.trip_flags)})"
+        for fig in out.values():
+            for ax in fig.axes:
+                ax.axvline(trip.trip_time, color="tab:purple", linestyle="--", linewidth=1.2, label=None)
+                text = ax.text(trip.trip_time, 0.97, label + " ", transform=ax.get_xaxis_transform(), va="top",
+                               ha="right", fontsize=8, color="tab:purple")
+                text.set_gid("trip-label")
+    return out
 
 
 def plot_all(spec: Spec, result: SimResult, out_dir: str | Path) -> list[Path]:

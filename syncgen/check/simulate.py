@@ -17,7 +17,7 @@ from ..spec.model import Spec
 from ..emit import codegen
 from ..errors import EnvironmentProblem
 from ..toolchain.cc import PORTABLE, STRICT, compile_c
-from . import metrics
+from . import metrics, supervision
 
 
 @dataclass(frozen=True)
@@ -38,6 +38,11 @@ class SimResult:
     summary: dict          # from the simulation itself, computed at every sample
     metrics: metrics.Metrics
     csv: str
+
+    def as_dict(self, spec: Spec) -> dict:
+        """`syncgen simulate --json`: the metrics, and the supervisor's figures with a supervision section."""
+        fig = supervision.figures(spec, self.summary)
+        return {**self.metrics.as_dict(), **({"supervision": fig.as_dict()} if fig is not None else {})}
 
 
 def read_csv(text: str, n: int, h=None) -> Trace:
@@ -114,7 +119,7 @@ def event_window(spec: Spec, loss: tuple[int, float] | None = None, end: float |
     events, or the one `loss` that replaces them, to the next event or the step disturbance after it."""
     sim = spec.simulation
     step = sim.plant.step_disturbance
-    events = [loss[1]] if loss is not None else [ev.at for ev in sim.events]
+    events = [loss[1]] if loss is not None else [ev.at for ev in sim.events if ev.tracking is not None]
     return metrics.recovery_window(events[0] if events else None, events[1:], step.at if step else None,
                                    sim.duration if end is None else end)
 
@@ -218,7 +223,7 @@ def _fmt(value, spec: str, unit: str = "") -> str:
 
 def report_text(spec: Spec, result: SimResult) -> str:
     """`syncgen simulate`'s table: the errors per axis (or task coordinate) and the efforts per axis,
-    each in its unit, and the sync error as the mode defines it."""
+    each in its unit, the supervisor's trip, and the sync error as the mode defines it."""
     m = result.metrics
     lines = [f"{spec.name}: {spec.coupling.mode.value}, {spec.n} axes, {spec.simulation.duration:g} s simulated"]
     what = "coordinate" if m.task else "axis"
@@ -248,6 +253,9 @@ def report_text(spec: Spec, result: SimResult) -> str:
         lines += [f"{ax.name:<12}{_fmt(sm['tau_ripple_pp'][k], '.3e', ax.effort_unit):>16}"
                   f"{_fmt(sm['tau_ripple_rms'][k], '.3e', ax.effort_unit):>16}"
                   f"{_fmt(sm['velocity_error_rms'][k], '.3e', ax.velocity_unit):>16}" for k, ax in enumerate(spec.axes)]
+    fig = supervision.figures(spec, result.summary)
+    if fig is not None:
+        lines += supervision.report_lines(spec, fig)
     sync = m.sync
     if m.sync_error is None:
         lines.append(f"sync error: none, mode {spec.coupling.mode.value!r} synchronizes no coordinates"

@@ -33,6 +33,7 @@ import numpy as np
 from ..spec.sensors import default_velocity_error
 from ..synthesis.law import Design, design
 from ..spec.model import Spec
+from . import supervision
 from .simulate import plant_values, run_sim
 
 PER_AXIS = ("inertia_scale", "viscous", "coulomb", "load", "step_torque")
@@ -116,7 +117,9 @@ def _to_sim(d: Design, plant: dict) -> dict:
 def score(d: Design, result) -> tuple[float, dict]:
     """The largest figure / limit over the acceptance criteria (inf when the run is not finite), as verify
     judges them: the error figures, the recovery after an event, the share of the last second at the torque
-    limit and, with sensors, the quantization ripple and the velocity estimate's error. The peak torque is
+    limit, with sensors the quantization ripple and the velocity estimate's error and, with supervision,
+    whether the supervisor stayed quiet in a run without a fault event (a trip or a sync-effort warning is
+    an infinite ratio) and, after a fault event, the trip time and the time to rest. The peak torque is
     not among them: the step saturates to it by construction."""
     spec, acc, m, summary = d.spec, d.spec.acceptance, result.metrics, result.summary
     figures = {"steady_state_error": max(a.steady_state_error for a in m.axes), "sync_error": m.sync_error}
@@ -143,12 +146,22 @@ def score(d: Design, result) -> tuple[float, dict]:
                   else default_velocity_error(spec.sensors, spec.sample_time, k) for k in range(spec.n)]
         ratios["velocity_error"] = max(float("inf") if v is None else v / lim for v, lim in zip(verr, limits))
         figures["velocity_error"] = max((v for v in verr if v is not None), default=None)
+    if spec.supervision is not None:
+        f = supervision.figures(spec, summary)
+        figures["trip_time"] = f.trip_time
+        if f.first_fault is None:
+            ratios["supervision"] = float("inf") if f.trip_time is not None or f.effort_warning is not None else 0.0
+        else:
+            ratios["supervision"] = max(
+                float("inf") if f.delay is None or f.delay < 0 else f.delay / acc.trip_time_max,
+                (float("inf") if f.to_rest is None else f.to_rest / acc.rest_time_max)
+                if spec.supervision.action == "brake" and f.trip_time is not None else 0.0)
     if not summary["finite"] or summary["rejected_steps"]:
         return float("inf"), figures
     worst = max(ratios.values(), default=0.0)
     for key in ("settling_time", "steady_state_error", "sync_error", "peak_error", "recovery_time"):
         limit = getattr(acc, f"{key}_max")
-        if limit is None or (key == "recovery_time" and not spec.simulation.events):
+        if limit is None or (key == "recovery_time" and not any(ev.tracking for ev in spec.simulation.events)):
             continue
         value = figures[key]
         worst = max(worst, float("inf") if value is None else value / limit)

@@ -24,6 +24,7 @@ from ..toolchain.cc import CompileError, find_cc
 from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
 from .noisecheck import noise_checks
+from . import supervision
 from .result import Check, Report
 from .simulate import compile_sim, run_sim
 
@@ -152,7 +153,7 @@ def _fault_tolerance(d: Design, exe: Path) -> list[Check]:
     if spec.coupling.mode is not Mode.COUPLED_CONTROL:
         return [Check("fault_tolerance", "no redundancy", "info", True, "coupling.mode", _one_loop(spec))]
     sim = spec.simulation
-    at = sim.events[0].at if sim.events else sim.duration / 2
+    at = next((ev.at for ev in sim.events if ev.tracking is not None), sim.duration / 2)
     band = spec.acceptance.steady_state_error_max or FAULT_BAND_DEFAULT
     limit = spec.acceptance.recovery_time_max
     units = [ax.position_unit for ax in spec.axes]
@@ -235,6 +236,7 @@ def _simulated(d: Design, result) -> list[Check]:
                              "(acceptance.saturation_max sets the limit)"))
     if spec.sensors is not None:
         out += noise_checks(d, result)
+    out += supervision.checks(spec, result.summary)
     for key, figure in (("settling_time_max", "settling_time"), ("steady_state_error_max", "steady_state_error"),
                         ("peak_error_max", "peak_error")):
         limit = getattr(acc, key)

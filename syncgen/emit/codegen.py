@@ -69,6 +69,18 @@ def _join(values, fmt=repr) -> str:
     return ", ".join(fmt(float(v)) for v in values)
 
 
+_EVENT_KINDS = {"lost": "TRACKING_LOST", "restored": "TRACKING_RESTORED", "drive_lost": "DRIVE_LOST",
+                "encoder_frozen": "ENCODER_FROZEN", "jam": "JAM", "binding": "BINDING"}
+
+
+def _events(sim, ts: float) -> tuple[list[dict], int]:
+    """The simulation's events for <name>_sim.c (the step each happens at, its kind's C name), and the
+    step of the first fault event (-1: none)."""
+    events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
+               "kind": _EVENT_KINDS[ev.tracking or ev.fault], "torque": repr(float(ev.torque))} for ev in sim.events]
+    return events, next((e["step"] for e, ev in zip(events, sim.events) if ev.fault is not None), -1)
+
+
 def _context(d: Design) -> dict:
     spec = d.spec
     name, n, ts = spec.name, spec.n, spec.sample_time
@@ -86,13 +98,13 @@ def _context(d: Design) -> dict:
     steps = int(round(sim.duration / ts))
     steady_from = max(0, math.ceil(steps - STEADY_WINDOW / ts - 1e-9))      # the first step of the last second
     record_every = max(1, int(round(sim.record_interval / ts)))
-    events = [{"step": max(0, math.ceil(ev.at / ts - 1e-9)), "axis": ev.axis,
-               "enabled": 1 if ev.tracking == "restored" else 0} for ev in sim.events]
+    events, first_fault = _events(sim, ts)
     est = d.estimator
     sensors = False
     if est is not None:
         sensors = {**docs.sensors(spec, est.n_torque), "kernel": d.estimator_kernel.body,
                    "operations": d.estimator_kernel.operations, "calls": d.estimator_kernel.calls}
+    supervision = _supervision(d) if d.supervisor is not None else False
     task = d.task_check
     domain = [f"{ax.name} in [{lo:.17g}, {hi:.17g}] {ax.position_unit}" for ax, (lo, hi) in zip(spec.axes, spec.task.domain)
               if not (math.isinf(lo) and math.isinf(hi))] if task else []
@@ -100,8 +112,12 @@ def _context(d: Design) -> dict:
         "task": task is not None, "domain": domain or ["(no bounds declared)"],
         "regularity_min": real_literal(task.regularity_min, spec.real) if task else "",
         **docs.units(spec, task is not None), "period": docs.period(ts),
-        "status2_doc": (f",\n * or {name.upper()}_OUTSIDE_DOMAIN (q outside the domain or J(q) near-singular: zero "
-                        "command, state untouched)") if task else "",
+        "status2_doc": ((f",\n * or {name.upper()}_OUTSIDE_DOMAIN (q outside the domain or J(q) near-singular: "
+                         + ("the supervisor's safe output" if supervision else "zero command") + ", state untouched)")
+                        if task else "")
+                       + (f",\n * or {name.upper()}_FAULT (a latched fault: the safe output; see {name}_fault_flags)"
+                          if supervision else ""),
+        "supervision": supervision, "sup_indent": " " * len(f"static void {name}__supervise("),
         "initial_position": _join(spec.simulation.initial_position or [0.0] * n),
         "ref_offset": _join(sim.reference.offset or [0.0] * n),
         "ref_phase": _join(sim.reference.phase or [0.0] * n),
@@ -137,11 +153,41 @@ def _context(d: Design) -> dict:
         "step_at": repr(plant.step_disturbance.at if plant.step_disturbance else -1.0),
         "spring": repr(plant.coupling_stiffness),
         "ref_value": _join(sim.reference.value), "ref_frequency": repr(sim.reference.frequency),
-        "events": events,
+        "events": events, "first_fault_step": first_fault,
         "sim_counts_per_unit": _join(spec.sensors.counts_per_unit) if est else "",
         "sim_counter_mask": ", ".join(f"0x{(1 << b) - 1:X}UL" for b in spec.sensors.counter_bits) if est else "",
         "sim_direction": ", ".join(f"{d:d}.0" for d in spec.sensors.direction) if est else "",
     }
+
+
+def _supervision(d: Design) -> dict:
+    """The supervisor's part of the templates' context: its kernel and the header's documentation."""
+    spec, sup = d.spec, d.spec.supervision
+    unit = [ax.position_unit for ax in spec.axes] if not d.is_task else [""] * spec.n
+    limits = []
+    if sup.following_error is not None:
+        limits.append("following error |e_k| > " + ", ".join(
+            f"{v:g} {u}".strip() for v, u in zip(sup.following_error, unit)) + " (per axis)")
+    if sup.sync_error is not None:
+        limits.append(f"sync error max_k e_k - min_k e_k > {sup.sync_error:g}")
+    if sup.count_jump is not None:
+        limits.append("encoder: more than " + ", ".join(str(v) for v in sup.count_jump)
+                      + " counts in one sample (per axis; step_counts only)")
+    if sup.sync_effort is not None:
+        limits.append(f"sync effort (a warning): max_k tau_k/L_k - min_k tau_k/L_k > {sup.sync_effort.fraction:g} "
+                      f"for {sup.sync_effort.time:g} s")
+    action = ("brake: tau_k = -sat(" + ", ".join(f"{g:.6g}" for g in d.supervisor.brake_gain)
+              + " x the velocity w_k the law uses), bringing the axes to rest") if sup.action == "brake" \
+        else "zero torque"
+    k = d.supervisor_kernel
+    return {"n_flags": d.supervisor.n_flags, "action_doc": action, "limits_doc": limits,
+            "following_doc": "|e_k| above supervision.following_error" if sup.following_error else "not watched",
+            "sync_doc": "max_k e_k - min_k e_k above supervision.sync_error" if sup.sync_error else "not watched",
+            "encoder_doc": "a count jump above supervision.count_jump" if sup.count_jump else "not watched",
+            "effort_doc": "the torque spread above supervision.sync_effort.fraction for its time"
+                          if sup.sync_effort else "not watched",
+            "bits": ", ".join(f"{spec.name.upper()}_FAULT_{kind.upper()}" for kind in d.supervisor.kinds),
+            "kernel": k.body if k else "", "operations": k.operations if k else 0, "calls": k.calls if k else 0}
 
 
 def _json_text(text: str) -> str:

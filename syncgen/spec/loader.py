@@ -5,7 +5,8 @@ and default of every key are documented in docs/spec.md; DESIGN.md's keys are a 
 A spec is checked against the published JSON Schema (schema.py, `syncgen schema`) first, then read
 and checked for its semantics here; both report YAML paths. A null value is an absent key. The
 `simulation` and `acceptance` sections (the validation scenario and its limits) are read by
-scenario.py, `sensors` (encoder counts and the velocity estimator) by sensors.py, `task` by task.py,
+scenario.py, `sensors` (encoder counts and the velocity estimator) by sensors.py, `supervision` (the
+limits the generated step watches) by supervision.py, `task` by task.py,
 matrices by matrix.py; names.py lists the names a controller may
 not take (standard headers, CMake's reserved targets).
 """
@@ -29,6 +30,7 @@ from .reader import IDENT, Ctx, Map, choice, describe, identifier, number, prefi
 from .gains import read_sweep
 from .scenario import read_acceptance, read_simulation
 from .sensors import read_sensors
+from .supervision import read_supervision
 from .schemamsg import schema_message
 from .task import read_task
 from .yamlload import MAX_BYTES, load_yaml
@@ -141,7 +143,7 @@ def schema_problem(tree) -> tuple[str, str] | None:
 def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
     top = Map(ctx, tree, "", ("syncgen", "name", "description", "sample_time", "real", "axes",
                                "disturbance_observer", "coupling", "task", "control", "sensors",
-                               "simulation", "acceptance", "sweep"))
+                               "supervision", "simulation", "acceptance", "sweep"))
     version = top.required("syncgen")
     if isinstance(version, bool) or version != FORMAT_VERSION:
         raise ctx.error("syncgen", f"spec format version {short(version)} is not known to this syncgen "
@@ -189,7 +191,10 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
 
     # before acceptance: its counts bound the settling band, and some limits are measured only with it
     sensors = read_sensors(ctx, top.get("sensors"), axes, sample_time) if top.has("sensors") else None
-    simulation = read_simulation(ctx, top.get("simulation", {}), n, sample_time, tuple(ax.inertia for ax in axes))
+    supervision = (read_supervision(ctx, top.get("supervision"), axes, coupling.mode, sample_time, sensors)
+                   if top.has("supervision") else None)
+    simulation = read_simulation(ctx, top.get("simulation", {}), n, sample_time, tuple(ax.inertia for ax in axes),
+                                 sensors)
     if task is not None and (top.get("simulation", {}) or {}).get("initial_position") is None:
         # task modes: by default the plant starts at the centre of the domain, where J is regular
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
@@ -197,11 +202,11 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
 
     acceptance = read_acceptance(ctx, top.get("acceptance", {}), simulation, axes, task is not None, real,
                                  sensors, synchronizes=coupling.mode is not Mode.TASK,
-                                 redundant=coupling.mode is Mode.COUPLED_CONTROL)
+                                 redundant=coupling.mode is Mode.COUPLED_CONTROL, supervision=supervision)
     spec = Spec(name=name, description=description, sample_time=sample_time, real=real, axes=axes,
                 dob_gain=dob, coupling=coupling, control=control, sync=sync, simulation=simulation,
                 acceptance=acceptance, source=ctx.source, sha256=sha,
-                lines=tuple(sorted(ctx.lines.items())), task=task, sensors=sensors)
+                lines=tuple(sorted(ctx.lines.items())), task=task, sensors=sensors, supervision=supervision)
     sweep = read_sweep(ctx, top.get("sweep"), spec)     # needs the spec: which gains it has
     return spec if sweep is None else dataclasses.replace(spec, sweep=sweep)
 

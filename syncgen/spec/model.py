@@ -134,7 +134,12 @@ class TaskCoordinate:
 class Event:
     at: float
     axis: int
-    tracking: str                  # lost | restored
+    tracking: str | None = None    # lost | restored: the axis's tracking controller (set_tracking_enabled)
+    fault: str | None = None       # drive_lost | encoder_frozen | jam | binding: the machine breaks (plant or sensor)
+    torque: float = 0.0            # jam: a load torque on the axis from `at` on; binding: the friction's growth, torque per second
+
+
+FAULTS = ("drive_lost", "encoder_frozen", "jam", "binding")
 
 
 @dataclass(frozen=True)
@@ -183,8 +188,33 @@ class Sensors:
         return 1.0 / self.counts_per_unit[k]
 
 
+@dataclass(frozen=True)
+class SyncEffort:
+    """The sync-effort warning: the spread of the torques, max_k tau_k/L_k - min_k tau_k/L_k (L_k the torque
+    limits), above `fraction` for longer than `time` raises a warning flag (not a fault)."""
+    fraction: float      # in (0, 2)
+    time: float          # s, >= sample_time
+
+
+@dataclass(frozen=True)
+class Supervision:
+    """The `supervision` section: the limits the generated step watches and what it does when one trips."""
+    following_error: tuple[float, ...] | None   # per axis (per task coordinate in the task modes): |e_k| above it trips
+    sync_error: float | None                    # max_k e_k - min_k e_k above it trips (not in the task modes)
+    count_jump: tuple[int, ...] | None          # per axis, counts in one sample above which the encoder is implausible (needs sensors)
+    action: str                                 # brake | zero_torque
+    brake_rate: float                           # 1/s: the brake's torque is -sat(a_k * brake_rate * w_k)
+    sync_effort: SyncEffort | None = None
+
+
+SUPERVISION_ACTIONS = ("brake", "zero_torque")
+BRAKE_RATE = 20.0        # default supervision.brake_rate, 1/s (|w| falls to 1% in ln(100)/20 = 0.23 s unsaturated)
+
+
 RIPPLE_MAX = 0.1       # default acceptance.torque_ripple_max: peak-to-peak, a fraction of the torque limit
 SATURATION_MAX = 0.01  # default acceptance.saturation_max: fraction of the last second at the limit
+TRIP_TIME_MAX = 0.005  # default acceptance.trip_time_max: s from a fault event to the supervisor's trip
+REST_TIME_MAX = 0.5    # default acceptance.rest_time_max: s from the trip until every axis is at rest
 
 
 @dataclass(frozen=True)
@@ -197,6 +227,8 @@ class Acceptance:
     saturation_max: float = SATURATION_MAX    # fraction of the last second any axis sits at its limit
     velocity_error_max: float | None = None   # RMS of the velocity estimate's error; None: the default
     recovery_time_max: float | None = None    # s from an event back within the band, before the next cause
+    trip_time_max: float = TRIP_TIME_MAX      # s from a fault event to the supervisor's trip (supervision only)
+    rest_time_max: float = REST_TIME_MAX      # s from the trip until every axis is at rest (supervision only)
 
 
 @dataclass(frozen=True)
@@ -218,6 +250,7 @@ class Spec:
     task: Task | None = None       # the task modes' h(q)
     sweep: DesignSweep | None = None   # the `sweep` section: gain ranges and the pass/fail map
     sensors: Sensors | None = None     # the `sensors` section: encoder counts in, velocity estimated inside
+    supervision: Supervision | None = None   # the `supervision` section: the limits the step watches, its trip
 
     @property
     def n(self) -> int:

@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 import struct
 
-from .model import (RIPPLE_MAX, SATURATION_MAX, SETTLING_BAND, Acceptance, Event, Plant, Reference, Sensors,
-                    Simulation, StepDisturbance, Uncertainty)
+from .model import (FAULTS, REST_TIME_MAX, RIPPLE_MAX, SATURATION_MAX, SETTLING_BAND, TRIP_TIME_MAX, Acceptance,
+                    Event, Plant, Reference, Sensors, Simulation, StepDisturbance, Supervision, Uncertainty)
 from .reader import PARAM_RANGE, Ctx, Map, choice, describe, number, prefix_hint, short, vector
 
 # positions the simulation starts at or tracks: within what every real type (float too) represents
@@ -22,8 +22,10 @@ MOVED = ("moved to the top-level `sensors` section (encoder counts in, velocity 
          "controller): see docs/spec.md")
 
 
-def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ...] | None = None) -> Simulation:
-    """`inertia`: the axes' nominal inertia, to check the true inertia (times inertia_scale) too."""
+def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ...] | None = None,
+                    sensors: Sensors | None = None) -> Simulation:
+    """`inertia`: the axes' nominal inertia, to check the true inertia (times inertia_scale) too.
+    `sensors`: the top-level section (None without one): an encoder_frozen fault freezes its counter."""
     inertia = inertia or (1.0,) * n
     m = Map(ctx, value, "simulation", ("duration", "plant", "reference", "events", "sensors", "record_interval",
                                         "uncertainty", "initial_position"))
@@ -42,7 +44,7 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
         raise ctx.error("simulation.events", f"must be a list of events, got {describe(raw_events)}")
     for i, item in enumerate(raw_events):
         path = f"simulation.events[{i}]"
-        e = Map(ctx, item, path, ("at", "axis", "tracking"))
+        e = Map(ctx, item, path, ("at", "axis", "tracking", "fault", "torque"))
         at = number(ctx, e.required("at"), f"{path}.at", ge=0)
         if at > duration:
             extra = prefix_hint("seconds", 0.0, duration)(at)
@@ -52,7 +54,7 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
         axis = e.required("axis")
         if isinstance(axis, bool) or not isinstance(axis, int) or not 0 <= axis < n:
             raise ctx.error(f"{path}.axis", f"must be an axis index from 0 to {n - 1}, got {short(axis)}")
-        events.append(Event(at, axis, choice(ctx, e.required("tracking"), f"{path}.tracking", ("lost", "restored"))))
+        events.append(_read_event_kind(ctx, e, path, at, axis, sensors))
     events.sort(key=lambda ev: ev.at)
     if m.has("sensors"):        # the old form: a known key only to say where it went
         raise ctx.error("simulation.sensors", MOVED)
@@ -68,6 +70,41 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
                      **POSITION)
     return Simulation(duration, plant, reference, tuple(events), record,
                       _read_uncertainty(ctx, m.get("uncertainty", {}), inertia), initial)
+
+
+def _read_event_kind(ctx: Ctx, e: Map, path: str, at: float, axis: int, sensors: Sensors | None) -> Event:
+    """The event's `tracking` (lost, restored) or `fault` (the machine breaks), exactly one of them,
+    with the fault's `torque` where it has one."""
+    if e.has("tracking") and e.has("fault"):
+        raise ctx.error(path, "needs exactly one of tracking or fault, got both: write two events")
+    if not e.has("fault"):          # a tracking event (neither key: tracking is reported missing)
+        if not e.has("tracking"):
+            raise ctx.error(f"{path}.tracking", "is required: an event needs exactly one of tracking or fault")
+        tracking = choice(ctx, e.get("tracking"), f"{path}.tracking", ("lost", "restored"))
+        if e.has("torque"):
+            raise ctx.error(f"{path}.torque", "applies only to a fault event (jam or binding), not to a "
+                            "tracking event")
+        return Event(at, axis, tracking=tracking)
+    fault = choice(ctx, e.get("fault"), f"{path}.fault", FAULTS)
+    if fault == "encoder_frozen" and sensors is None:
+        raise ctx.error(f"{path}.fault", "encoder_frozen freezes the axis's encoder counter, and the spec has no "
+                        "sensors section (without one the controller is handed position and velocity)")
+    torque = 0.0
+    if fault in ("jam", "binding"):
+        what = ("the load torque from `at` on" if fault == "jam" else
+                "the growth of the axis's friction, torque per second from `at` on")
+        raw = e.get("torque")
+        if raw is None:
+            raise ctx.error(f"{path}.torque", f"is required for fault {fault}: {what}")
+        torque = number(ctx, raw, f"{path}.torque", param=True)
+        if torque == 0:
+            raise ctx.error(f"{path}.torque", f"must be nonzero: {what} (0 would be no fault)")
+        if fault == "binding" and torque < 0:
+            raise ctx.error(f"{path}.torque", f"must be > 0 for fault binding: {what}; a friction that "
+                            f"shrinks below zero would drive the axis, got {torque:g}")
+    elif e.has("torque"):
+        raise ctx.error(f"{path}.torque", f"applies only to fault jam or binding, not to {fault}")
+    return Event(at, axis, fault=fault, torque=torque)
 
 
 def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...]) -> Plant:
@@ -166,17 +203,20 @@ def _resolution(x: float, real: str) -> float:
 
 LIMITS = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
 SENSED = ("torque_ripple_max", "velocity_error_max")     # figures of the encoder and the estimator
+SUPERVISED = ("trip_time_max", "rest_time_max")          # figures of the supervisor's trip
 
 
 def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str, sensors: Sensors | None,
-                    synchronizes: bool = True, redundant: bool | None = None) -> Acceptance:
+                    synchronizes: bool = True, redundant: bool | None = None,
+                    supervision: Supervision | None = None) -> Acceptance:
     """`sensors`: the top-level section (None without one): its counts bound the settling band, and
-    the ripple and velocity-error limits are measured only with it. `redundant`: the mode is
+    the ripple and velocity-error limits are measured only with it. `supervision`: the top-level
+    section (None without one): the trip and rest times are judged only with it. `redundant`: the mode is
     coupled_control, where verify simulates the loss of each axis (so a recovery time exists without
     an event); None: not said, known only for the task modes (never redundant), and the other modes'
     recovery_time_max without an event is then left to verify (a failing check)."""
     m = Map(ctx, value, "acceptance", LIMITS + ("torque_ripple_max", "saturation_max", "velocity_error_max",
-                                                 "recovery_time_max"))
+                                                 "recovery_time_max") + SUPERVISED)
     vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in LIMITS]
     for key in SENSED:
         if m.has(key) and sensors is None:
@@ -195,8 +235,14 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
     recovery = m.get("recovery_time_max")
     if recovery is not None:
         recovery = number(ctx, recovery, "acceptance.recovery_time_max", gt=0)
+    for key in SUPERVISED:
+        if m.has(key) and supervision is None:
+            raise ctx.error(f"acceptance.{key}", "judged only with a supervision section (the limits the "
+                            "generated step watches, and its trip), and the spec has none")
+    trip = number(ctx, m.get("trip_time_max", TRIP_TIME_MAX), "acceptance.trip_time_max", gt=0)
+    rest = number(ctx, m.get("rest_time_max", REST_TIME_MAX), "acceptance.rest_time_max", gt=0)
     acc = Acceptance(*vals, torque_ripple_max=ripple, saturation_max=saturation, velocity_error_max=velocity,
-                     recovery_time_max=recovery)
+                     recovery_time_max=recovery, trip_time_max=trip, rest_time_max=rest)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
         _check_settling(ctx, sim, axes, task, real, sensors)
@@ -204,12 +250,16 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
         raise ctx.error("acceptance.sync_error_max", "mode 'task' synchronizes nothing (its error is h(q) - h_ref "
                         "alone), so there is no synchronization error to limit; use task_sync or "
                         "task_coupled_error, or drop the key")
-    if acc.peak_error_max is not None and not sim.events:
-        raise ctx.error("acceptance.peak_error_max", "the peak error is measured after the first event, and "
-                        "simulation.events is empty")
-    if acc.recovery_time_max is not None and not sim.events and (redundant is False or (redundant is None and task)):
-        raise ctx.error("acceptance.recovery_time_max", "measured only after an event, and simulation.events "
-                        "is empty: add one (an axis's tracking lost at some time)" +
+    # the peak error and the recovery time are figures of a tracking loss: fault events do not count
+    tracking = [ev for ev in sim.events if ev.tracking is not None]
+    none = ("simulation.events is empty" if not sim.events else
+            "simulation.events holds no tracking event (only faults, which the supervisor's trip and rest "
+            "times judge)")
+    if acc.peak_error_max is not None and not tracking:
+        raise ctx.error("acceptance.peak_error_max", f"the peak error is measured after the first event, and {none}")
+    if acc.recovery_time_max is not None and not tracking and (redundant is False or (redundant is None and task)):
+        raise ctx.error("acceptance.recovery_time_max", f"measured only after an event, and {none}: add one "
+                        "(an axis's tracking lost at some time)" +
                         (" or drop the key; the task modes have no redundant loop, so verify simulates no loss"
                          if task else ", or use mode coupled_control, where verify simulates the loss of each axis"))
     return acc

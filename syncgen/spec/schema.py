@@ -62,6 +62,45 @@ SENSORS = {
                                      "bandwidth": _per_axis(POSITIVE, "rad/s")}}},
 }
 
+SUPERVISION = {
+    "type": "object", "additionalProperties": False,
+    "description": "the limits the generated step watches; a trip latches a fault (status 3, the safe output) "
+                   "until <name>_clear_fault",
+    "anyOf": [{"required": ["following_error"]}, {"required": ["sync_error"]}, {"required": ["count_jump"]}],
+    "properties": {
+        "following_error": _per_axis(POSITIVE, "|e_k| above it trips, rad (task modes: per task coordinate)"),
+        "sync_error": {**POSITIVE, "description": "rad: max_k e_k - min_k e_k above it trips; not in the task "
+                       "modes, at least two axes"},
+        "count_jump": _per_axis({"type": "integer", "minimum": 1}, "counts in one sample above which the encoder "
+                                "is implausible (needs sensors; below 2^(counter_bits - 1))"),
+        "action": {"enum": ["brake", "zero_torque"], "default": "brake",
+                   "description": "what the step outputs once tripped: brake, -sat(a_k brake_rate w_k), or zero"},
+        "brake_rate": {**POSITIVE, "default": 20, "description": "1/s, action brake only: brake_rate x "
+                       "sample_time <= 0.5, with sensors <= min(estimator.bandwidth) / 4"},
+        "sync_effort": {"type": "object", "required": ["fraction", "time"], "additionalProperties": False,
+                        "description": "warning flag (not a fault): the spread max_k tau_k/L_k - min_k tau_k/L_k "
+                                       "above fraction for longer than time; needs a torque_limit on every axis",
+                        "properties": {"fraction": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 2},
+                                       "time": {**POSITIVE, "description": "s, >= sample_time"}}}},
+}
+
+EVENT = {
+    "type": "object", "required": ["at", "axis"], "additionalProperties": False,
+    "description": "exactly one of tracking (the axis's controller switched off or on) and fault (the machine "
+                   "breaks)",
+    "oneOf": [{"required": ["tracking"], "not": {"required": ["fault"]}},
+              {"required": ["fault"], "not": {"required": ["tracking"]}}],
+    "properties": {
+        "at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},
+        "tracking": {"enum": ["lost", "restored"]},
+        "fault": {"enum": ["drive_lost", "encoder_frozen", "jam", "binding"],
+                  "description": "drive_lost: no torque reaches the axis; encoder_frozen (needs sensors): its "
+                                 "counter stops; jam: a load torque; binding: a growing friction"},
+        "torque": {**NUMBER, "not": {"const": 0},
+                   "description": "jam: N m (linear: N) of load from at on; binding: N m/s of friction growth "
+                                  "(> 0); required for these two, refused otherwise"}},
+}
+
 SCHEMA: dict = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "syncgen spec, format 1",
@@ -131,11 +170,9 @@ SCHEMA: dict = {
                  "properties": {"type": {"const": "sine"}, "amplitude": _per_axis(POSITION, "rad"),
                                 "frequency": {**POSITIVE, "description": "Hz"},
                                 "offset": _per_axis(POSITION, "rad"), "phase": _per_axis(POSITION, "rad")}}]},
-            "events": {"type": "array", "items": {
-                "type": "object", "required": ["at", "axis", "tracking"], "additionalProperties": False,
-                "properties": {"at": NONNEGATIVE, "axis": {"type": "integer", "minimum": 0},
-                               "tracking": {"enum": ["lost", "restored"]}}}}}},
+            "events": {"type": "array", "items": EVENT}}},
         "sensors": SENSORS,
+        "supervision": SUPERVISION,
         "acceptance": {"type": "object", "additionalProperties": False, "properties": {
             **{k: POSITIVE for k in ("settling_time_max", "steady_state_error_max", "sync_error_max",
                                      "peak_error_max")},
@@ -148,7 +185,11 @@ SCHEMA: dict = {
             "recovery_time_max": {**POSITIVE, "description": "s: the time after an event (the first of "
                                   "simulation.events; in coupled_control also each loss verify simulates) "
                                   "until the error stays within the band, measured before the next event or "
-                                  "a later step disturbance; needs an event or mode coupled_control"}}},
+                                  "a later step disturbance; needs an event or mode coupled_control"},
+            "trip_time_max": {**POSITIVE, "default": 0.005, "description": "supervision only: s from a fault "
+                              "event to the supervisor's trip"},
+            "rest_time_max": {**POSITIVE, "default": 0.5, "description": "supervision only: s from the trip "
+                              "until every axis is at rest"}}},
         "sweep": {"type": "object", "additionalProperties": False, "required": ["gains"],
                   "description": "gain ranges for verify --sweep N and the pass/fail map of verify --plot DIR",
                   "properties": {

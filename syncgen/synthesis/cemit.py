@@ -166,6 +166,7 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
     lines: list[str] = []
     ops = calls = 0
     count = 0
+    read: set[int] = set()
     for k in range(fun.n_instructions()):
         op = fun.instruction_id(k)
         out = fun.instruction_output(k)
@@ -173,6 +174,7 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         if op == ca.OP_INPUT:
             i, nz = fun.instruction_input(k)
             regs[out[0]] = f"{inputs[i]}[{nz}]"
+            read.add(i)
             continue
         if op == ca.OP_CONST:
             regs[out[0]] = real_literal(fun.instruction_constant(k), real)
@@ -201,5 +203,8 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
         regs[out[0]] = name
         if key is not None:
             seen[key] = name
+    # an input the function does not read (the supervisor's counts moved without a count_jump limit) is
+    # still a parameter of the kernel: say it is unused on purpose (-Wunused-parameter)
+    lines = [f"(void){name};" for i, name in enumerate(inputs) if i not in read] + lines
     body = "\n".join("    " + line for line in lines)
     return Kernel(body=body, operations=ops, calls=calls, carried=_carried_names(fun, inputs, outputs, check, real))

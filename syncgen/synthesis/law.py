@@ -33,7 +33,7 @@ import numpy as np
 from ..emit.ctext import ConstantRangeError
 from ..errors import SpecError
 from ..spec.model import Law, Loop, Mode, Spec, TASK_MODES
-from . import cemit, estimator, structure, taskspace
+from . import cemit, estimator, structure, supervisor, taskspace
 from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
 
 __all__ = ["COND_HARD", "COND_WARN", "Design", "Regularity", "StateBlock", "design", "injection_gain",
@@ -74,6 +74,10 @@ class Design:
     h: ca.Function | None = field(repr=False, default=None)  # q -> h(q) (task modes; else the identity)
     task_check: taskspace.TaskCheck | None = None              # J's regularity over the domain
     operating_point: tuple[float, ...] = ()                    # q where the certificate linearizes
+    supervisor: supervisor.Supervisor | None = field(repr=False, default=None)   # the `supervision` section's,
+    supervisor_kernel: cemit.Kernel | None = field(repr=False, default=None)     # its C; and supervisor.compose's
+    supervised: ca.Function | None = field(repr=False, default=None)             # step and step_counts with it
+    supervised_counts: ca.Function | None = field(repr=False, default=None)
 
     @property
     def is_task(self) -> bool:
@@ -366,6 +370,8 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
     if spec.dob_gain:
         xn.insert(0, _disturbance_update(spec, inp, A, xid, gains["dob"], tau))
     check = unsaturated + sum(ca.sum1(loop.sigma) for loop in loops)
+    h_fun = ca.Function("h", [inp.q], [err.h])
+    sup = supervisor.build(spec, h_fun) if spec.supervision else None
     step, law, out_names = _functions(inp, tau, xn, check, err.gate)
     kernel = _kernel(spec, law, out_names, inp.names) if emit_c else None
     n_law = sum(b.size for b in blocks)
@@ -378,10 +384,17 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         gains.update(est.gains)
         if emit_c:
             est_kernel = _kernel(spec, est.function, list(_ESTIMATOR_NAMES[1]), list(_ESTIMATOR_NAMES[0]))
+    supervised = supervised_counts = sup_kernel = None
+    if sup is not None:
+        supervised = supervisor.compose(spec, law, sup, None, n_law)
+        supervised_counts = supervisor.compose(spec, law, sup, est, n_law) if est is not None else None
+        sup_kernel = _kernel(spec, sup.function, list(supervisor.OUT_NAMES), list(supervisor.NAMES)) if emit_c else None
     return Design(spec=spec, T=mats.T, S=mats.S, Omega=mats.Omega, G=mats.G, G_inv=mats.G_inv,
                   regularity=mats.regularity, omega_singular_scales=mats.scales, blocks=tuple(blocks),
                   n_states=sum(b.size for b in blocks), n_law_states=n_law, estimator=est,
                   step_counts=step_counts, estimator_kernel=est_kernel,
                   reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,
-                  kernel=kernel, gains=gains, h=ca.Function("h", [inp.q], [err.h]), task_check=err.task_check,
-                  operating_point=err.operating_point)
+                  kernel=kernel, gains=gains, h=h_fun, task_check=err.task_check,
+                  operating_point=err.operating_point, supervisor=sup, supervisor_kernel=sup_kernel,
+                  supervised=supervised, supervised_counts=supervised_counts)
+

@@ -5,6 +5,7 @@ own plant models in the loop. `syncgen.load` is this module's `load`.
     ctl.init(); status, tau = ctl.step(q, dq, ref, dref)    # numpy arrays (or sequences) of n values
     ctl.set_tracking_enabled(0, False)
     ctl.set_position(0, 0.0); status, tau = ctl.step_counts(counts, ref, dref)   # with a sensors section
+    ctl.fault_flags(); ctl.fault_axis(0); ctl.clear_fault()   # with a supervision section (status 3: a fault)
 
 The arrays are converted to the controller's real type (float32 for real: float): what runs is the
 generated C itself, bit for bit what a firmware build with the same compiler flags computes.
@@ -30,8 +31,9 @@ TRAVEL_WORD = 1 << 24      # the state's travel count is travel_hi x 2^24 + trav
 class Controller:
     """One instance of a generated controller: a C state struct owned by this object."""
 
-    def __init__(self, lib: ctypes.CDLL, name: str, n: int, n_states: int, real: str, sensors: bool = False):
-        self.name, self.n, self.n_states, self.sensors = name, n, n_states, sensors
+    def __init__(self, lib: ctypes.CDLL, name: str, n: int, n_states: int, real: str, sensors: bool = False,
+                 n_flags: int = 0):
+        self.name, self.n, self.n_states, self.sensors, self.n_flags = name, n, n_states, sensors, n_flags
         self._ct = ctypes.c_float if real == "float" else ctypes.c_double
         self.dtype = np.float32 if real == "float" else np.float64
         ct = self._ct
@@ -40,7 +42,8 @@ class Controller:
             _fields_ = [("x", ct * n_states), ("started", ct * n_states), ("enabled", ct * n)] + (
                 [("counts", ctypes.c_uint32 * n), ("travel_hi", ctypes.c_int32 * n), ("travel_lo", ctypes.c_int32 * n),
                  ("home", ct * n),
-                 ("position", ct * n), ("velocity", ct * n), ("counting", ctypes.c_int)] if sensors else [])
+                 ("position", ct * n), ("velocity", ct * n), ("counting", ctypes.c_int)] if sensors else []) + (
+                [("flags", ct * n_flags), ("effort_time", ct)] if n_flags else [])
 
         self._State = State
         self.state = State()
@@ -62,6 +65,16 @@ class Controller:
             self._set_position = getattr(lib, f"{name}_set_position")
             self._set_position.argtypes = [ctypes.POINTER(State), ctypes.c_int, ct]
             self._set_position.restype = None
+        if n_flags:
+            self._fault_flags = getattr(lib, f"{name}_fault_flags")
+            self._fault_flags.argtypes = [ctypes.POINTER(State)]
+            self._fault_flags.restype = ctypes.c_uint
+            self._fault_axis = getattr(lib, f"{name}_fault_axis")
+            self._fault_axis.argtypes = [ctypes.POINTER(State), ctypes.c_int]
+            self._fault_axis.restype = ctypes.c_uint
+            self._clear_fault = getattr(lib, f"{name}_clear_fault")
+            self._clear_fault.argtypes = [ctypes.POINTER(State)]
+            self._clear_fault.restype = None
         self._lib = lib
         self.init()
 
@@ -100,6 +113,15 @@ class Controller:
                              f"(shape {arr.shape}); expected {self.n}, one per axis")
         return np.ascontiguousarray(arr.reshape(self.n), dtype=self.dtype)
 
+    def fault_flags(self) -> int:
+        return int(self._fault_flags(ctypes.byref(self.state)))
+
+    def fault_axis(self, axis: int) -> int:
+        return int(self._fault_axis(ctypes.byref(self.state), int(axis)))
+
+    def clear_fault(self) -> None:
+        self._clear_fault(ctypes.byref(self.state))
+
     def set_tracking_enabled(self, axis: int, enabled: bool) -> None:
         self._enable(ctypes.byref(self.state), int(axis), int(bool(enabled)))
 
@@ -111,6 +133,9 @@ class Controller:
             hi, lo = np.array(self.state.travel_hi, dtype=np.int64), np.array(self.state.travel_lo, dtype=np.int64)
             out.update(counts=np.array(self.state.counts, dtype=np.uint32), travel=hi * TRAVEL_WORD + lo,
                        travel_hi=hi, travel_lo=lo, counting=int(self.state.counting))
+        if self.n_flags:
+            out.update(flags=np.array(self.state.flags, dtype=self.dtype),
+                       effort_time=np.array([self.state.effort_time], dtype=self.dtype))
         return out
 
     def set_travel(self, axis: int, travel: int) -> None:
@@ -118,11 +143,15 @@ class Controller:
         hi, lo = divmod(int(travel), TRAVEL_WORD)
         self.state.travel_hi[axis], self.state.travel_lo[axis] = hi, lo
 
-    def set_state(self, x, started, enabled) -> None:
-        for field, value in (("x", x), ("started", started), ("enabled", enabled)):
+    def set_state(self, x, started, enabled, flags=None, effort_time=None) -> None:
+        for field, value in (("x", x), ("started", started), ("enabled", enabled), ("flags", flags)):
+            if value is None:
+                continue
             arr = getattr(self.state, field)
             for i, v in enumerate(np.asarray(value, dtype=float).ravel()):
                 arr[i] = v
+        if effort_time is not None:
+            self.state.effort_time = float(np.asarray(effort_time, dtype=float).ravel()[0])
 
 
 def load(build_dir: str | Path, cc: str | None = None) -> Controller:
@@ -142,4 +171,6 @@ def load(build_dir: str | Path, cc: str | None = None) -> Controller:
         compile_c([src], tmp, cc=cc, flags=STRICT + PORTABLE + ("-O2", "-fPIC", "-shared", f"-I{build_dir}"))
         tmp.replace(lib_path)
     sensors = re.search(rf"\bint {name}_step_counts\(", header) is not None
-    return Controller(ctypes.CDLL(str(lib_path)), name, n, nx, manifest["real"], sensors)
+    flags = re.search(rf"#define {name.upper()}_N_FLAGS (\d+)", header)
+    return Controller(ctypes.CDLL(str(lib_path)), name, n, nx, manifest["real"], sensors,
+                      int(flags.group(1)) if flags else 0)

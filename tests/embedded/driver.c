@@ -13,7 +13,8 @@
  *           -DSG_UPPER=NAME driver.c BUILD/name.c -lm
  * Prints "k status tau_0 .. tau_n-1" every SG_EVERY steps, torques as the hex bits of their IEEE
  * representation (float: 8 digits, double: 16), then "q q_0 .. q_n-1" of the final positions as
- * double bits. Exit status 0 if every step returned OK, 1 otherwise.
+ * double bits. Exit status 0 if every step returned OK (or, with SG_FAULT_OK, a supervised build's FAULT), 1
+ * otherwise.
  */
 #include <stdio.h>
 #include <string.h>
@@ -94,7 +95,11 @@ int main(void)
             dref[i] = (real_t)(SG_MOVE * (6.0 * s - 6.0 * s * s) / duration);
         }
         status = F(step)(&st, qr, wr, ref, dref, tau);
+#ifdef SG_FAULT_OK
+        failed |= (status != U(OK)) && (status != U(FAULT));   /* a supervised build's trip is a defined outcome */
+#else
         failed |= status != U(OK);
+#endif
         if (k % SG_EVERY == 0) {
             printf("%d %d", k, status);
             for (i = 0; i < N; i++) {

@@ -60,8 +60,10 @@ def task_start(build_dir: Path) -> list[str]:
 
 
 def driver_defines(build_dir: Path, name: str, offset: float = 0.0) -> list[str]:
+    # a supervised controller may trip on the driver's plant (status FAULT, the safe output): a defined outcome
+    supervised = f"#define {name.upper()}_FAULT 3" in (Path(build_dir) / f"{name}.h").read_text()
     return [f"-I{build_dir}", f'-DSG_HEADER="{name}.h"', f"-DSG_NAME={name}", f"-DSG_UPPER={name.upper()}",
-            f"-DSG_OFFSET={offset!r}", *task_start(build_dir)]
+            f"-DSG_OFFSET={offset!r}", *task_start(build_dir), *(["-DSG_FAULT_OK"] if supervised else [])]
 
 
 def build_host(build_dir: Path, name: str, out: Path, cc: str = "gcc") -> Path:

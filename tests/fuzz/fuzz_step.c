@@ -176,7 +176,7 @@ static enum category pick(const int weights[N_CATEGORIES])
     return (enum category)(N_CATEGORIES - 1);
 }
 
-static long masked, calls, ok, rejected, status2, failed, failed_calls, last_failed_call = -1, set_calls, set_out_of_range, inits, saturated;
+static long masked, calls, ok, rejected, status2, faults, failed, failed_calls, last_failed_call = -1, set_calls, set_out_of_range, inits, saturated;
 
 static void fail(long call, const char *what, int k, double value)
 {
@@ -353,6 +353,23 @@ int main(int argc, char **argv)
                      where, 0);
                 dump_inputs(q, dq, ref, dref);
             }
+#ifdef FUZZ_SUPERVISED
+        } else if (rc == 3) {
+            faults++;
+            /* a supervised build's latched fault: the safe output (finite, within the limit) and the law's
+             * states left as they were; cleared at once, so that the fuzzing goes on through the law */
+            for (i = 0; i < N; i++) {
+                if (!isfinite(tau[i]) || !(fabs((double)tau[i]) <= (double)limit[i])) {
+                    fail(call, "status 3 with a torque that is not a finite safe output within the limit", i,
+                         (double)tau[i]);
+                }
+            }
+            if (memcmp(snap.x, s.x, sizeof s.x) != 0 || memcmp(snap.started, s.started, sizeof s.started) != 0) {
+                fail(call, "status 3 changed the law's states", rc, 0);
+                dump_inputs(q, dq, ref, dref);
+            }
+            F(clear_fault)(&s);
+#endif
         } else {
             if (rc == 2) {
                 status2++;
@@ -372,9 +389,9 @@ int main(int argc, char **argv)
         }
     }
     printf("{\"build\": \"%s\", \"real\": \"%s\", \"n_axes\": %d, \"calls\": %ld, \"ok\": %ld, \"rejected\": %ld, "
-           "\"status_2\": %ld, \"saturated_torques\": %ld, \"set_tracking_calls\": %ld, \"out_of_range_axes\": %ld, "
+           "\"status_2\": %ld, \"faults\": %ld, \"saturated_torques\": %ld, \"set_tracking_calls\": %ld, \"out_of_range_axes\": %ld, "
            "\"inits\": %ld, \"failed_checks\": %ld, \"failed_calls\": %ld, \"nan_probe\": %s, \"masked_nan\": %ld, \"drawn\": {",
-           STR(PFX), IS_FLOAT ? "float" : "double", N, calls, ok, rejected, status2, saturated, set_calls,
+           STR(PFX), IS_FLOAT ? "float" : "double", N, calls, ok, rejected, status2, faults, saturated, set_calls,
            set_out_of_range, inits, failed, failed_calls, NAN_PROBE_ON ? "true" : "false", masked);
     for (i = 0; i < N_CATEGORIES; i++) {
         printf("%s\"%s\": %ld", i ? ", " : "", category_name[i], drawn[i]);

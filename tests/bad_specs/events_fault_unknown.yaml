@@ -1,0 +1,23 @@
+# expect: simulation.events[0].fault: must be one of drive_lost, encoder_frozen, jam, binding; got 'stall'
+syncgen: 1
+name: rig4
+sample_time: 1.0e-4
+axes:
+  - {name: q1, inertia: 1.0e-3}
+  - {name: q2, inertia: 1.0e-3}
+  - {name: q3, inertia: 1.0e-3}
+  - {name: q4, inertia: 1.0e-3}
+disturbance_observer: {gain: 2500}
+coupling: {mode: coupled_error, matrix: hadamard, alpha: 0.8}
+control:
+  C: [250, 100, 250, 330]
+  law: {type: linear, K: 6.5}
+  observer_gain: 2500
+simulation:
+  duration: 1
+  events:
+    - at: 0.5
+      axis: 1
+      fault: stall  # <- error
+  reference: {type: constant, value: [1, 2, 3, 4]}
+acceptance: {settling_time_max: 1.5}
