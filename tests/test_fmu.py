@@ -242,8 +242,12 @@ def test_validate_fmu_reports_no_problem_for_every_example_spec(spec_path, tmp_p
     assert float(md.defaultExperiment.stepSize) == b.spec.sample_time
     names = {v.name: v for v in md.modelVariables}
     vrs = [v.valueReference for v in md.modelVariables]
-    assert len(set(vrs)) == len(vrs) == 6 * b.spec.n + 2 + (2 * b.spec.n if sensors(b) else 0)
-    vr = fmu_mod.value_references(b.spec.n, sensors(b))
+    supervised = b.spec.supervision is not None
+    assert len(set(vrs)) == len(vrs) == 6 * b.spec.n + 2 + (2 * b.spec.n if sensors(b) else 0) + supervised
+    vr = fmu_mod.value_references(b.spec.n, sensors(b), supervised)
+    if supervised:           # the supervisor's flags out
+        assert (names["fault_flags"].type, names["fault_flags"].causality) == ("Integer", "output")
+        assert names["fault_flags"].valueReference == vr["fault_flags"]
     for ax in b.spec.axes:
         if sensors(b):       # counts in, homed by a parameter, estimates out; no q, dq
             assert f"q.{ax.name}" not in names and f"dq.{ax.name}" not in names
@@ -701,3 +705,28 @@ def test_fmpy_simulate_fmu_steps_it_whose_step_sizes_are_differences_of_times(ri
         s.doStep(currentCommunicationPoint=n * h, communicationStepSize=h * (1 + 1e-9))
     assert s.getReal([refs(rig)["steps"]]) == [float(k * n)]
     s.freeInstance()
+
+
+def test_a_supervised_fmu_reports_a_trip_through_status_and_fault_flags_and_reset_clears_it(tmp_path):
+    b = build_fmu(ROOT / "specs" / "gantry2_supervised.yaml", tmp_path)
+    assert refs(b)["fault_flags"] == fmu_mod.value_references(b.spec.n, True, True)["fault_flags"]
+    s = slave(b)
+    h = b.spec.sample_time
+    plant = Plant(b)
+    try:
+        for i in range(3):                                   # at rest on the reference: quiet
+            feed(b, s, plant, plant.q)
+            s.doStep(currentCommunicationPoint=i * h, communicationStepSize=h)
+            assert outputs(b, s)[0] == 0 and s.getInteger([refs(b)["fault_flags"]]) == [0]
+        counts = plant.counts()
+        counts[1] = (counts[1] + 1000) % (1 << 32)           # a count jump no motion makes (limit 400)
+        s.setInteger(axis_vrs(b, "counts"), [int32(c) for c in counts])
+        s.doStep(currentCommunicationPoint=3 * h, communicationStepSize=h)
+        flags = s.getInteger([refs(b)["fault_flags"]])[0]
+        assert outputs(b, s)[0] == 3 and flags & 0x4, flags      # the encoder bit (the 1 mm jump racks it too)
+        s.reset()
+        initialize(b, s)
+        assert s.getInteger([refs(b)["fault_flags"]]) == [0]
+    finally:
+        s.terminate()
+        s.freeInstance()

@@ -26,6 +26,8 @@ the wrapper's one array (the settable ones, inputs and parameters, below tau's):
     tracking 5n+2 .. 6n+1.
   with sensors: ref 0, dref n, home 2n, tau 3n, steps 4n, position 4n+1, velocity 5n+1; Integer
     status 6n+1, counts 6n+2; Boolean tracking 7n+2 .. 8n+1.
+  with a supervision section, then the Integer output fault_flags (<name>_fault_flags of the last
+    step; status 3 is a latched fault, which fmi2Reset clears): tracking's base + n.
 Each per-axis (or per task coordinate) group is that base + the axis's index.
 
 Archive: modelDescription.xml (guid derived from the controller's bytes and syncgen's version: the
@@ -118,18 +120,22 @@ def guid(d: Design, files: dict[str, bytes]) -> str:
     return "{" + str(uuid.uuid5(uuid.NAMESPACE_URL, "urn:syncgen-fmu:" + digest.hexdigest())) + "}"
 
 
-def value_references(n: int, sensors: bool = False) -> dict[str, int]:
+def value_references(n: int, sensors: bool = False, supervised: bool = False) -> dict[str, int]:
     """The Reals (one array in the wrapper, indexed by value reference; `n_real` of them), the
     settable ones first: without sensors the inputs q, dq, ref, dref, with sensors the inputs ref,
     dref and the parameters home; then the outputs tau and steps (and with sensors position and
     velocity). Then the Integer status (and with sensors the counts inputs), then the Boolean
-    tracking inputs. The module's docstring lists them."""
+    tracking inputs, then (supervised) the Integer fault_flags. The module's docstring lists them."""
     if not sensors:
-        return {"q": 0, "dq": n, "ref": 2 * n, "dref": 3 * n, "tau": 4 * n, "steps": 5 * n, "n_real": 5 * n + 1,
-                "status": 5 * n + 1, "tracking": 5 * n + 2}
-    return {"ref": 0, "dref": n, "home": 2 * n, "tau": 3 * n, "steps": 4 * n, "position": 4 * n + 1,
-            "velocity": 5 * n + 1, "n_real": 6 * n + 1, "status": 6 * n + 1, "counts": 6 * n + 2,
-            "tracking": 7 * n + 2}
+        vr = {"q": 0, "dq": n, "ref": 2 * n, "dref": 3 * n, "tau": 4 * n, "steps": 5 * n, "n_real": 5 * n + 1,
+              "status": 5 * n + 1, "tracking": 5 * n + 2}
+    else:
+        vr = {"ref": 0, "dref": n, "home": 2 * n, "tau": 3 * n, "steps": 4 * n, "position": 4 * n + 1,
+              "velocity": 5 * n + 1, "n_real": 6 * n + 1, "status": 6 * n + 1, "counts": 6 * n + 2,
+              "tracking": 7 * n + 2}
+    if supervised:
+        vr["fault_flags"] = vr["tracking"] + n
+    return vr
 
 
 def has_sensors(d: Design) -> bool:
@@ -169,7 +175,7 @@ def variables(d: Design) -> list[dict]:
     """The model variables, in modelDescription order (index = position + 1)."""
     axes, n = d.spec.axes, d.spec.n
     sensors = d.spec.sensors if has_sensors(d) else None
-    vr = value_references(n, sensors is not None)
+    vr = value_references(n, sensors is not None, d.spec.supervision is not None)
     refs = reference_components(d)
     what = "task coordinate" if d.is_task else "axis"
     if sensors is None:
@@ -203,6 +209,10 @@ def variables(d: Design) -> list[dict]:
                     "Integer", initial="exact"))
     out.append(_var("steps", vr["steps"], "controller steps since instantiation or reset (an integer, exact "
                     "below 2^53)", "output", "discrete", "Real", initial="exact"))
+    if "fault_flags" in vr:
+        out.append(_var("fault_flags", vr["fault_flags"], "the supervisor's latched flags after the last controller "
+                        f"step, {d.spec.name}_fault_flags: 1 following error, 2 sync error, 4 encoder, 8 sync "
+                        "effort (a warning); fmi2Reset clears them", "output", "discrete", "Integer", initial="exact"))
     if sensors is not None:
         for kind, unit in (("position", "position_unit"), ("velocity", "velocity_unit")):
             out += [_var(f"{kind}.{ax.name}", vr[kind] + i, f"estimated {kind} of axis {ax.name}, of the last "
@@ -223,7 +233,8 @@ def _context(d: Design, files: dict[str, bytes]) -> dict:
         "description": escape(" ".join((spec.description or f"syncgen controller {spec.name}").split()), 2000),
         "ts": repr(float(spec.sample_time)), "step_size": repr(float(spec.sample_time)),
         "stop_time": repr(float(spec.simulation.duration)), "ulps": STEP_ULPS,
-        "vr": value_references(spec.n, has_sensors(d)), "variables": vars_,
+        "vr": value_references(spec.n, has_sensors(d), spec.supervision is not None), "variables": vars_,
+        "supervised": spec.supervision is not None,
         "sensors": has_sensors(d), "home_start": ", ".join(repr(q) for q in home_start(d)),
         "outputs": [i + 1 for i, v in enumerate(vars_) if v["causality"] == "output"],
         # a unit syncgen knows gets its SI exponents; a task coordinate's free-text unit only its name
