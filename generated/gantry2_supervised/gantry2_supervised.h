@@ -51,7 +51,7 @@
 #define GANTRY2_SUPERVISED_OK 0           /* torque written */
 #define GANTRY2_SUPERVISED_NOT_FINITE 1   /* an input or a result was NaN or infinite: zero torque, state untouched */
 
-#define GANTRY2_SUPERVISED_FAULT 3   /* a fault is latched (supervision): the safe output written (brake: tau_k = -sat(240, 240 x the velocity w_k the law uses), bringing the axes to rest) until gantry2_supervised_clear_fault */
+#define GANTRY2_SUPERVISED_FAULT 3   /* a fault is latched (supervision): the safe output written (brake: tau_k = -sat(b_k w_k), b = 240, 240 (a_k x brake_rate), w_k the velocity the law uses) until gantry2_supervised_clear_fault */
 /* The bits of gantry2_supervised_fault_flags (which limit tripped) and gantry2_supervised_fault_axis (on which axis). */
 #define GANTRY2_SUPERVISED_FAULT_FOLLOWING_ERROR 0x1U   /* |e_k| above supervision.following_error */
 #define GANTRY2_SUPERVISED_FAULT_SYNC_ERROR 0x2U        /* max_k e_k - min_k e_k above supervision.sync_error */
@@ -129,11 +129,11 @@ void gantry2_supervised_set_position(gantry2_supervised_state *s, int axis, gant
 /* Supervision. Every step (after the law, before its torque is applied) checks the limits of the
  * spec's supervision section:
  *   following error |e_k| > 0.001 m, 0.001 m (per axis)
- *   sync error max_k e_k - min_k e_k > 1.2e-05
+ *   sync error max_k e_k - min_k e_k > 1.2e-05 m
  *   encoder: more than 400, 400 counts in one sample (per axis; step_counts only)
  *   sync effort (a warning): max_k tau_k/L_k - min_k tau_k/L_k > 0.2 for 0.2 s
  * A tripped limit latches: that step and every one after it return GANTRY2_SUPERVISED_FAULT with the safe
- * output (brake: tau_k = -sat(240, 240 x the velocity w_k the law uses), bringing the axes to rest) and leave the law's states as they were,
+ * output (brake: tau_k = -sat(b_k w_k), b = 240, 240 (a_k x brake_rate), w_k the velocity the law uses) and leave the law's states as they were,
  * until gantry2_supervised_clear_fault. GANTRY2_SUPERVISED_NOT_FINITE takes precedence over GANTRY2_SUPERVISED_FAULT (zero command,
  * nothing latched).
  * The sync-effort flag is a warning: it latches too but does not stop the machine. */

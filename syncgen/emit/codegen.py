@@ -169,16 +169,16 @@ def _supervision(d: Design) -> dict:
         limits.append("following error |e_k| > " + ", ".join(
             f"{v:g} {u}".strip() for v, u in zip(sup.following_error, unit)) + " (per axis)")
     if sup.sync_error is not None:
-        limits.append(f"sync error max_k e_k - min_k e_k > {sup.sync_error:g}")
+        common = unit[0] if len(set(unit)) == 1 else ""
+        limits.append(f"sync error max_k e_k - min_k e_k > {sup.sync_error:g} {common}".rstrip())
     if sup.count_jump is not None:
         limits.append("encoder: more than " + ", ".join(str(v) for v in sup.count_jump)
                       + " counts in one sample (per axis; step_counts only)")
     if sup.sync_effort is not None:
         limits.append(f"sync effort (a warning): max_k tau_k/L_k - min_k tau_k/L_k > {sup.sync_effort.fraction:g} "
                       f"for {sup.sync_effort.time:g} s")
-    action = ("brake: tau_k = -sat(" + ", ".join(f"{g:.6g}" for g in d.supervisor.brake_gain)
-              + " x the velocity w_k the law uses), bringing the axes to rest") if sup.action == "brake" \
-        else "zero torque"
+    action = ("brake: tau_k = -sat(b_k w_k), b = " + ", ".join(f"{g:.6g}" for g in d.supervisor.brake_gain)
+              + " (a_k x brake_rate), w_k the velocity the law uses") if sup.action == "brake" else "zero torque"
     k = d.supervisor_kernel
     return {"n_flags": d.supervisor.n_flags, "action_doc": action, "limits_doc": limits,
             "following_doc": "|e_k| above supervision.following_error" if sup.following_error else "not watched",

@@ -91,7 +91,7 @@ def _read_event_kind(ctx: Ctx, e: Map, path: str, at: float, axis: int, sensors:
                         "sensors section (without one the controller is handed position and velocity)")
     torque = 0.0
     if fault in ("jam", "binding"):
-        what = ("the load torque from `at` on" if fault == "jam" else
+        what = ("the friction that resists the axis's motion from `at` on (its magnitude)" if fault == "jam" else
                 "the growth of the axis's friction, torque per second from `at` on")
         raw = e.get("torque")
         if raw is None:

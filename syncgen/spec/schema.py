@@ -95,9 +95,9 @@ EVENT = {
         "tracking": {"enum": ["lost", "restored"]},
         "fault": {"enum": ["drive_lost", "encoder_frozen", "jam", "binding"],
                   "description": "drive_lost: no torque reaches the axis; encoder_frozen (needs sensors): its "
-                                 "counter stops; jam: a load torque; binding: a growing friction"},
+                                 "counter stops; jam: a friction that resists the motion; binding: a growing friction"},
         "torque": {**NUMBER, "not": {"const": 0},
-                   "description": "jam: N m (linear: N) of load from at on; binding: N m/s of friction growth "
+                   "description": "jam: N m (linear: N) of friction from at on (its magnitude); binding: N m/s of friction growth "
                                   "(> 0); required for these two, refused otherwise"}},
 }
 

@@ -13,7 +13,7 @@ KEYS = ("following_error", "sync_error", "count_jump", "action", "brake_rate", "
 LIMITS = KEYS[:3]
 BRAKE_POLE_MAX = 0.5      # brake_rate x sample_time at most this
 BRAKE_BANDWIDTH = 4.0     # with sensors: brake_rate at most the estimator's bandwidth / this
-MAX_SAMPLES = 2 ** 31 - 1  # a time the step counts in samples: a C long, at its narrowest
+MAX_SAMPLES = 2 ** 24      # the step's timer adds sample_time per step: in float it stops growing past 2^24
 
 
 def read_supervision(ctx: Ctx, value, axes: tuple[Axis, ...], mode: Mode, sample_time: float,
@@ -115,6 +115,6 @@ def _read_sync_effort(ctx: Ctx, value, axes: tuple[Axis, ...], ts: float) -> Syn
     if time < ts:
         raise ctx.error(f"{path}.time", f"must be >= sample_time ({ts:g} s), got {time:g}")
     if time / ts > MAX_SAMPLES:
-        raise ctx.error(f"{path}.time", f"{time:g} s is {time / ts:.3g} samples; at most 2^31 - 1 (the step counts "
-                        "them in a C long)")
+        raise ctx.error(f"{path}.time", f"{time:g} s is {time / ts:.3g} samples; at most 2^24 (the step's timer "
+                        "adds one sample time per step, and a float timer stops growing past 2^24 of them)")
     return SyncEffort(fraction, time)

@@ -1,4 +1,4 @@
-# expect: supervision.sync_effort.time: 1e+06 s is 1e+10 samples; at most 2^31 - 1
+# expect: supervision.sync_effort.time: 1e+06 s is 1e+10 samples; at most 2^24
 syncgen: 1
 name: rig4
 sample_time: 1.0e-4
