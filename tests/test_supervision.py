@@ -261,3 +261,17 @@ def test_a_jam_trips_the_supervisor(spec):
     f = supervision.figures(s, simulate(design(s)).summary)
     assert f.delay is not None and 0 <= f.delay <= spec.acceptance.trip_time_max, f
     assert f.to_rest is not None and f.to_rest <= spec.acceptance.rest_time_max, f
+
+
+def test_the_equivalence_checks_cover_quiet_and_tripped_steps(spec, tmp_path, monkeypatch):
+    # the random draws must exercise both outcomes, or the check would compare only one branch
+    from syncgen.check import equivalence
+    seen = []
+    real_ok = equivalence._ok
+    monkeypatch.setattr(equivalence, "_ok", lambda d_, status: seen.append(status) or real_ok(d_, status))
+    d_c = design(spec)
+    checks = equivalence.equivalence(d_c, syncgen.build(spec, tmp_path))
+    assert all(c.passed for c in checks), checks
+    n = equivalence.EQUIVALENCE_SAMPLES
+    for draws in (seen[:n], seen[n:2 * n]):                           # step, then step_counts
+        assert draws.count(0) >= n // 4 and draws.count(3) >= n // 4, (draws.count(0), draws.count(3))

@@ -224,9 +224,8 @@ def _random_counts(d: Design, ctl, rng) -> Check:
         st = ctl.get_state()
         y, dy, moved = _count_inputs(d, st, counts)
         sup_in = _supervision_rows(d, ctl, rng, moved, calm)
-        if calm:
-            q = np.array(d.estimator.function(x[d.n_law_states:], y, dy)[0]).ravel()
-            ref = _calm_reference(d, rng, q, ref)
+        if calm:                         # the supervisor watches the measured position y, not the estimate
+            ref = _calm_reference(d, rng, y, ref)
             if d.spec.real == "float":
                 ref = ref.astype(np.float32).astype(float)
         status, tau_c = ctl.step_counts(counts, ref, dref)
