@@ -275,3 +275,27 @@ def test_the_equivalence_checks_cover_quiet_and_tripped_steps(spec, tmp_path, mo
     n = equivalence.EQUIVALENCE_SAMPLES
     for draws in (seen[:n], seen[n:2 * n]):                           # step, then step_counts
         assert draws.count(0) >= n // 4 and draws.count(3) >= n // 4, (draws.count(0), draws.count(3))
+
+
+def test_a_run_the_supervisor_stopped_leaves_the_tracking_figures_unjudged(spec):
+    # after a drive loss the braked machine cannot track: the last second's errors are not the design's
+    s = _with(spec, Event(1.875, 0, fault="drive_lost"))
+    report = syncgen.verify(s)
+    checks = {c.name: c for c in report.checks}
+    assert checks["acceptance.steady_state_error"].value == "not judged"
+    assert checks["acceptance.sync_error"].value == "not judged"
+    assert all(c.passed for c in report.checks), [c for c in report.checks if not c.passed]
+
+
+def test_a_damping_brake_creeps_under_a_constant_load_and_verify_says_so(spec):
+    # the brake is -sat(a r w): a constant load F leaves the axes creeping at F / (a r), not at rest
+    from syncgen.spec.model import StepDisturbance
+    load = dataclasses.replace(spec.simulation.plant, inertia_scale=(1.13908, 1.04216), viscous=(182.973, 228.843),
+                               coulomb=(13.0319, 14.535), load=(-14.6383, -3.87548),
+                               step_disturbance=StepDisturbance(1.0, (-11.8618, -9.50747)))   # a sweep draw
+    s = _with(dataclasses.replace(spec, simulation=dataclasses.replace(spec.simulation, plant=load)),
+              Event(1.875, 0, fault="drive_lost"))
+    checks = {c.name: c for c in syncgen.verify(s).checks}
+    assert not checks["supervision.rest_time"].passed and checks["supervision.rest_time"].value == "not at rest"
+    r = simulate(design(s))
+    assert np.all(np.abs(r.trace.dq[-1]) > 0.01 * 0.63), r.trace.dq[-1]      # creeping at ~0.02 m/s

@@ -67,6 +67,17 @@ def figures(spec: Spec, summary: dict) -> Figures | None:
                    summary["rest_time"], summary["effort_warning_time"])
 
 
+def stopped(spec: Spec, summary: dict) -> float | None:
+    """When the supervisor stopped the machine as a fault event asked it to (the trip time, at or after
+    the first fault event); None otherwise. After it the tracking figures of the last second (settling,
+    steady-state and sync error) describe a braked machine, not the design: verify and the sweep leave
+    them to supervision.trip_time and rest_time."""
+    f = figures(spec, summary)
+    if f is None or f.trip_time is None or f.delay is None or f.delay < 0:
+        return None
+    return f.trip_time
+
+
 def report_lines(spec: Spec, f: Figures) -> list[str]:
     """`syncgen simulate`'s lines on the supervisor."""
     if f.trip_time is None:

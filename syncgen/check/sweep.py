@@ -159,7 +159,10 @@ def score(d: Design, result) -> tuple[float, dict]:
     if not summary["finite"] or summary["rejected_steps"]:
         return float("inf"), figures
     worst = max(ratios.values(), default=0.0)
+    halted = supervision.stopped(spec, summary) is not None     # braked as its fault event asked
     for key in ("settling_time", "steady_state_error", "sync_error", "peak_error", "recovery_time"):
+        if halted and key in ("settling_time", "steady_state_error", "sync_error"):
+            continue
         limit = getattr(acc, f"{key}_max")
         if limit is None or (key == "recovery_time" and not any(ev.tracking for ev in spec.simulation.events)):
             continue

@@ -237,10 +237,14 @@ def _simulated(d: Design, result) -> list[Check]:
     if spec.sensors is not None:
         out += noise_checks(d, result)
     out += supervision.checks(spec, result.summary)
+    halted = supervision.stopped(spec, result.summary)
     for key, figure in (("settling_time_max", "settling_time"), ("steady_state_error_max", "steady_state_error"),
                         ("peak_error_max", "peak_error")):
         limit = getattr(acc, key)
         if limit is None:
+            continue
+        if halted is not None and figure != "peak_error":
+            out.append(_not_judged(f"acceptance.{figure}", f"acceptance.{key}", halted))
             continue
         for a in m.axes:
             value = getattr(a, figure)
@@ -249,10 +253,19 @@ def _simulated(d: Design, result) -> list[Check]:
                              f"<= {limit:g}", ok, f"acceptance.{key}",
                              f"the largest |e| {m.window.text()}" if figure == "peak_error" and m.window else ""))
     if acc.sync_error_max is not None:
-        out += _sync_acceptance(spec, m, acc.sync_error_max)
+        out += [_not_judged("acceptance.sync_error", "acceptance.sync_error_max", halted)] if halted is not None \
+            else _sync_acceptance(spec, m, acc.sync_error_max)
     if acc.recovery_time_max is not None:
         out += _recovery_acceptance(spec, m, acc.recovery_time_max)
     return out
+
+
+def _not_judged(name: str, path: str, halted: float) -> Check:
+    """An acceptance figure of the last second in a run the supervisor stopped, as its fault event asked."""
+    return Check(name, "not judged", "info", True, path,
+                 f"the supervisor stopped the machine at {halted:.4g} s after the run's fault event: the figure "
+                 "would describe a braked machine, not the design (supervision.trip_time and rest_time judge "
+                 "this run)")
 
 
 def _sync_acceptance(spec: Spec, m, limit: float) -> list[Check]:
