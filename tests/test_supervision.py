@@ -30,12 +30,12 @@ def d(spec):
     return design(spec, emit_c=False)
 
 
-def _inputs(d, rng, calm=True):
-    """A random state and count-path inputs; calm: the measured position within half the limits."""
+def _inputs(d, rng):
+    """A random state and count-path inputs, the measured position within 0.4 x 1e-5 of the reference."""
     n, nx = d.spec.n, d.n_states
     x, started = rng.normal(0, 1, nx), np.ones(nx)
     y = rng.normal(0.25, 0.1, n)
-    ref = y + (rng.uniform(-0.4, 0.4, n) * 1e-5 if calm else rng.normal(0, 0.01, n))
+    ref = y + rng.uniform(-0.4, 0.4, n) * 1e-5
     return x, started, np.ones(n), y, rng.normal(0, 1e-5, n), ref, rng.normal(0, 0.5, n)
 
 
@@ -108,7 +108,7 @@ def ctl(spec, tmp_path_factory):
     return syncgen.load(syncgen.build(spec, root))
 
 
-def _run(ctl, spec, steps, fault_at=None, ts=1e-4, nan_at=None):
+def _run(ctl, steps, fault_at=None, ts=1e-4):
     """A closed loop on the nominal plant (12 kg a side, 1 um counts) following the spec's sine; from
     fault_at on axis 0 produces no force. Returns statuses, torques, velocities."""
     ctl.init()
@@ -120,8 +120,6 @@ def _run(ctl, spec, steps, fault_at=None, ts=1e-4, nan_at=None):
         t = k * ts
         ref = 0.25 - 0.25 * np.cos(2 * np.pi * 0.4 * t) * np.ones(2)
         dref = 0.25 * 2 * np.pi * 0.4 * np.sin(2 * np.pi * 0.4 * t) * np.ones(2)
-        if nan_at is not None and k == nan_at:
-            ref = ref * np.nan
         st, tau = ctl.step_counts(np.floor(q * 1e6 + 0.5).astype(np.int64), ref, dref)
         force = tau.astype(float).copy()
         if fault_at is not None and k >= fault_at:
@@ -133,12 +131,12 @@ def _run(ctl, spec, steps, fault_at=None, ts=1e-4, nan_at=None):
 
 
 def test_normal_operation_does_not_trip_the_c_step(ctl, spec):
-    run = _run(ctl, spec, 20000)
+    run = _run(ctl, 20000)
     assert all(st == 0 for st, *_ in run) and ctl.fault_flags() == 0
 
 
 def test_the_c_step_latches_a_fault_brakes_to_rest_and_clears(ctl, spec, d):
-    run = _run(ctl, spec, 10000, fault_at=6000)
+    run = _run(ctl, 10000, fault_at=6000)
     statuses = [st for st, *_ in run]
     trip = statuses.index(3)
     assert 6000 < trip < 6000 + 20                                   # within 2 ms at 10 kHz
@@ -158,7 +156,7 @@ def test_the_c_step_latches_a_fault_brakes_to_rest_and_clears(ctl, spec, d):
 
 
 def test_a_non_finite_input_is_status_1_even_under_a_fault_and_latches_nothing(ctl, spec):
-    run = _run(ctl, spec, 6100, fault_at=6000)
+    run = _run(ctl, 6100, fault_at=6000)
     assert run[-1][0] == 3
     flags = ctl.fault_flags()
     status, tau = ctl.step_counts(np.zeros(2, dtype=np.int64), np.array([np.nan, 0.0]), np.zeros(2))

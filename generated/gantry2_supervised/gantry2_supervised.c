@@ -340,27 +340,23 @@ static int gantry2_supervised__control(gantry2_supervised_state *s,
         if (status == GANTRY2_SUPERVISED_OK) {
             status = GANTRY2_SUPERVISED_NOT_FINITE;
         }
-    } else if (active[0] != 0.0) {
-        /* a fault is latched: the safe output, the flags kept, the law's states left as they were */
+    } else {
+        /* the flags (a fault, or a warning, may have latched) and the timer; the law's states only while no
+         * fault is active: under one the safe output is applied and the law left as it was */
         for (i = 0; i < GANTRY2_SUPERVISED_N_FLAGS; i++) {
             s->flags[i] = flags_next[i];
         }
         s->effort_time = timer_next[0];
+        if (active[0] != 0.0) {
+            status = GANTRY2_SUPERVISED_FAULT;
+        } else {
+            for (i = 0; i < GANTRY2_SUPERVISED__N_LAW; i++) {
+                s->x[i] = xn[i];
+                s->started[i] = 1.0;
+            }
+        }
         for (i = 0; i < GANTRY2_SUPERVISED_N_AXES; i++) {
-            tau[i] = applied[i];
-        }
-        status = GANTRY2_SUPERVISED_FAULT;
-    } else {
-        for (i = 0; i < GANTRY2_SUPERVISED__N_LAW; i++) {
-            s->x[i] = xn[i];
-            s->started[i] = 1.0;
-        }
-        for (i = 0; i < GANTRY2_SUPERVISED_N_FLAGS; i++) {
-            s->flags[i] = flags_next[i];   /* a warning may have latched */
-        }
-        s->effort_time = timer_next[0];
-        for (i = 0; i < GANTRY2_SUPERVISED_N_AXES; i++) {
-            tau[i] = applied[i];
+            tau[i] = applied[i];   /* the law's torque, or the safe one under a fault */
         }
     }
     return status;

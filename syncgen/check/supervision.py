@@ -13,9 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..spec.model import Spec
+from ..synthesis.supervisor import BITS, FAULT_KINDS
 from .result import Check
 
-KIND_NAMES = {0x1: "following error", 0x2: "sync error", 0x4: "encoder", 0x8: "sync effort (warning)"}
+# the bits of <name>_fault_flags (supervisor.BITS) in words
+KIND_NAMES = {bit: kind.replace("_", " ") + ("" if kind in FAULT_KINDS else " (warning)") for kind, bit in BITS.items()}
 
 
 def flag_names(bits: int) -> str:
