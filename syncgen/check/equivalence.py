@@ -145,7 +145,7 @@ def _trajectory_equivalence(d: Design, ctl) -> Check:
 
 def _count_inputs(d: Design, st: dict, counts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The y, dy and counts moved that <name>_step_counts computes from `counts` in state `st`, in its real
-    type (the modular difference, direction, travel and home as controller.c.j2 does them)."""
+    type (the modular difference, direction, travel and home as controller_counts.c.j2 does them)."""
     sn, real = d.spec.sensors, np.float32 if d.spec.real == "float" else np.float64
     y, dy, mv = np.zeros(d.spec.n), np.zeros(d.spec.n), np.zeros(d.spec.n)
     for i in range(d.spec.n):
