@@ -20,4 +20,6 @@ simulation:
   plant: {inertia_scale: [1.15, 0.9], viscous: 40, coulomb: 15, coupling_stiffness: 2.0e4,
           load: [0, 0], step_disturbance: {at: 2.0, torque: [150, 0]}}
   reference: {type: constant, value: [0.5, 0.5]}
-acceptance: {settling_time_max: 1.0, steady_state_error_max: 1.0e-5, sync_error_max: 1.0e-5}
+# these hand-picked gains leave every loop 40-42 deg of phase margin (verify's margins.*);
+# `syncgen tune specs/gantry2.yaml --bandwidth 1` reaches 48 deg (README: from a requirement to gains)
+acceptance: {settling_time_max: 1.0, steady_state_error_max: 1.0e-5, sync_error_max: 1.0e-5, phase_margin_min: 35}

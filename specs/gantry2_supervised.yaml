@@ -36,4 +36,5 @@ simulation:
     load: [-20, 20]
     step_torque: [-20, 20]
     seed: 1
-acceptance: {steady_state_error_max: 2.0e-5, sync_error_max: 5.0e-6}     # moving, over the last second
+# the gantry's hand-picked gains leave every loop 40-42 deg of phase margin (verify's margins.*)
+acceptance: {steady_state_error_max: 2.0e-5, sync_error_max: 5.0e-6, phase_margin_min: 35}     # moving, over the last second

@@ -21,4 +21,5 @@ simulation:
   duration: 4
   plant: {inertia_scale: [1.3, 0.8, 1.1], viscous: 1.0e-3, coulomb: 0.01, load: [0.05, 0.02, 0.08]}
   reference: {type: sine, amplitude: [2, 2, 2], frequency: 0.5}
-acceptance: {steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-4}
+# these hand-picked gains leave every loop 39-45 deg of phase margin (verify's margins.*)
+acceptance: {steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-4, phase_margin_min: 35}

@@ -36,4 +36,6 @@ simulation:
     load: [-0.02, 0.02]
     step_torque: [-0.3, 0.3]
     seed: 1
-acceptance: {settling_time_max: 1.5, steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-3}
+# Table 3's gains through the coupled error leave every loop 38-43 deg of phase margin (verify's
+# margins.*); `syncgen tune --settling-time 0.36` reaches 47 deg (README: from a requirement to gains)
+acceptance: {settling_time_max: 1.5, steady_state_error_max: 1.0e-4, sync_error_max: 1.0e-3, phase_margin_min: 35}

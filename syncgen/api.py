@@ -55,3 +55,16 @@ def report(spec: Spec, out: str | Path, sweep: int = 0, cc: str | None = None, s
     the sweep's results with `sweep` runs, and the generated C API."""
     from .check.report import write_report
     return write_report(spec, out, sweep=sweep, seed=seed, cc=cc, progress=progress)
+
+
+def tune(spec: Spec, text: str, bandwidth: float | None = None, settling_time: float | None = None,
+         sync_bandwidth: float | None = None, cc: str | None = None):
+    """`syncgen tune`: the gains for a closed-loop `bandwidth` (Hz) or 2% `settling_time` (s), the difference
+    coordinates at `sync_bandwidth` (Hz); `text` is the spec's text, which the tuned spec keeps but for the
+    gains. Returns check.tune.Tuned (its `text` verified); raises tune.Infeasible (exit 1), tune.TuneError."""
+    from .check import tune as _tune
+    p = _tune.pole(bandwidth, settling_time)
+    p_sync = None if sync_bandwidth is None else _tune.pole(sync_bandwidth)
+    return _tune.tune(spec, text, p, p_sync, settling=settling_time is not None,
+                      verify=lambda s: _verify(s, cc=cc))
+

@@ -105,7 +105,8 @@ def build(spec: Path, out_dir: Path, check: bool, fmu: bool) -> None:
               help="Run the sweep (and the gain map) on this Dask cluster: a scheduler address "
                    "(tcp://host:8786) or a scheduler file.")
 @click.option("--plot", "plot_dir", type=click.Path(path_type=Path),
-              help="Write the pass/fail map over the spec's sweep.map gains (PNG) into this folder.")
+              help="Write the Bode and Nyquist plots of every loop, and the pass/fail map over the spec's "
+                   "sweep.map gains (PNG), into this folder.")
 def verify(spec: Path, as_json: bool, sweep: int, seed: int | None, scheduler: str | None,
            plot_dir: Path | None) -> None:
     """Check SPEC's design: conditioning, stability certificate, compiled C, C vs CasADi,
@@ -167,6 +168,37 @@ def report(spec: Path, out_path: Path, sweep: int, seed: int | None) -> None:
     failed = sum(not c.passed for c in checks.checks)
     click.echo(f"wrote {path}: " + (f"{failed} of {len(checks.checks)} checks FAILED" if failed
                                      else f"all {len(checks.checks)} checks passed"))
+
+
+@main.command()
+@click.argument("spec", type=click.Path(path_type=Path))
+@click.option("--bandwidth", type=click.FloatRange(min=0, min_open=True), metavar="HZ",
+              help="The closed-loop bandwidth (-3 dB of the reference response) of every coordinate.")
+@click.option("--settling-time", type=click.FloatRange(min=0, min_open=True), metavar="S",
+              help="The 2% settling time of every axis instead.")
+@click.option("--sync-bandwidth", type=click.FloatRange(min=0, min_open=True), metavar="HZ",
+              help="The bandwidth of the difference coordinates (modes sync, task_sync, coupled_control).")
+@click.option("-o", "--out", "out_path", type=click.Path(path_type=Path),
+              help="Write the tuned spec here (default: standard output).")
+def tune(spec: Path, bandwidth: float | None, settling_time: float | None, sync_bandwidth: float | None,
+         out_path: Path | None) -> None:
+    """Choose SPEC's gains (C, K, the observers, the estimator) for a bandwidth or a settling time, verify
+    them, and write the spec with only its gains changed. Exit 1 if infeasible, naming the limit."""
+    from .check.simulate import write_file
+    from .check.tune import summary
+
+    if (bandwidth is None) == (settling_time is None):
+        raise click.UsageError("give one of --bandwidth HZ or --settling-time S")
+    s = _run(False, lambda: load(spec))
+    text = _run(False, lambda: spec.read_bytes().decode("utf-8"))
+    tuned = _run(False, lambda: api.tune(s, text, bandwidth, settling_time, sync_bandwidth))
+    if out_path is None:
+        click.echo(tuned.text, nl=False)
+        click.echo(summary(tuned), err=True)
+        return
+    _run(False, lambda: write_file(out_path, tuned.text.encode("utf-8"), "the tuned spec to"))
+    click.echo(summary(tuned))
+    click.echo(f"wrote {out_path}")
 
 
 @main.command()

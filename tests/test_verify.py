@@ -122,7 +122,7 @@ def test_omega_singular_alpha_counts_up_and_down(alpha, factor):
     text = re.sub(r"axes:\n(  - .*\n)+", "axes:\n" + axes + "\n", text)
     text = text.replace("alpha: 0.8", f"alpha: {alpha}").replace("C: [250, 100, 250, 330]", "C: 250")
     text = text[:text.index("simulation:")]
-    checks = {c.name: c for c in verify_module._static(syncgen.design(syncgen.loads_spec(text)))}
+    checks = {c.name: c for c in verify_module.static_checks(syncgen.design(syncgen.loads_spec(text)))}
     margin = checks["alpha.singularity_margin"]
     assert margin.value == pytest.approx(factor, rel=1e-9)
     assert margin.passed == (factor >= 2) and "alpha = 0.25" in margin.detail

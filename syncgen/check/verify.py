@@ -23,6 +23,8 @@ from ..spec.model import STEADY_WINDOW, TASK_MODES, Law, Mode, Spec
 from ..toolchain.cc import CompileError, find_cc
 from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
+from . import margins as _margins
+from .margincheck import margin_checks
 from .noisecheck import noise_checks
 from . import supervision
 from .result import Check, Report
@@ -35,7 +37,9 @@ SAMPLE_TIME_MARGIN_MIN = 2.0  # the largest stable sample time / the spec's
 FAULT_BAND_DEFAULT = 1e-3     # rad: "back on track" when acceptance sets no steady_state_error_max
 
 
-def _static(d: Design) -> list[Check]:
+def static_checks(d: Design) -> list[Check]:
+    """The checks of the design alone: conditioning, alpha's distance from a singular Omega, the observers'
+    discretization and separation."""
     spec = d.spec
     out = []
     for r in d.regularity:
@@ -327,13 +331,20 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None =
            scheduler: str | None = None, plot_dir: Path | None = None) -> Report:
     """Run every check on `spec`. Raises SpecError for an invalid spec, EnvironmentProblem without a compiler
     (or an unwritable `plot_dir`, or a Dask `scheduler` that cannot be reached). `scheduler`: run the sweep
-    (and the gain map) on that Dask cluster; `plot_dir`: write the gain map of `sweep.map` there."""
+    (and the gain map) on that Dask cluster; `plot_dir`: write the margins' Bode and Nyquist plots there, and
+    the gain map of `sweep.map`."""
     t0 = time.perf_counter()
     if plot_dir is not None:
         from .simulate import check_outputs
         check_outputs(plot_dir=plot_dir)          # before the work, not after it
     d = design(spec)
-    checks = _static(d) + _certificate(d)
+    loops = _margins.margins(d)
+    checks = static_checks(d) + _certificate(d) + margin_checks(d, loops)
+    if plot_dir is not None:
+        from .marginplots import write_margin_plots
+        written = write_margin_plots(spec.name, loops, Path(plot_dir))
+        checks.append(Check("margins.plots", len(written), "info", True, "",
+                            "Bode (L, S, T) and Nyquist plots of every loop: " + ", ".join(str(w) for w in written)))
     cc = cc or find_cc()
     with tempfile.TemporaryDirectory(prefix="syncgen-verify-") as tmp:
         tmp = Path(tmp)

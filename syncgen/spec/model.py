@@ -215,6 +215,12 @@ RIPPLE_MAX = 0.1       # default acceptance.torque_ripple_max: peak-to-peak, a f
 SATURATION_MAX = 0.01  # default acceptance.saturation_max: fraction of the last second at the limit
 TRIP_TIME_MAX = 0.005  # default acceptance.trip_time_max: s from a fault event to the supervisor's trip
 REST_TIME_MAX = 0.5    # default acceptance.rest_time_max: s from the trip until every axis is at rest
+# the classical margins of each loop broken at the plant input (check/margins.py), the defaults a control
+# engineer accepts for a servo loop
+SENSITIVITY_PEAK_MAX = 2.0   # default acceptance.sensitivity_peak_max: Ms = max |1 / (1 + L)|
+PHASE_MARGIN_MIN = 45.0      # default acceptance.phase_margin_min, deg
+GAIN_MARGIN_MIN = 6.0        # default acceptance.gain_margin_min, dB, up and down
+DELAY_MARGIN_MIN = 2.0       # default acceptance.delay_margin_min, samples
 
 
 @dataclass(frozen=True)
@@ -229,6 +235,10 @@ class Acceptance:
     recovery_time_max: float | None = None    # s from an event back within the band, before the next cause
     trip_time_max: float = TRIP_TIME_MAX      # s from a fault event to the supervisor's trip (supervision only)
     rest_time_max: float = REST_TIME_MAX      # s from the trip until every axis is at rest (supervision only)
+    sensitivity_peak_max: float = SENSITIVITY_PEAK_MAX
+    phase_margin_min: float = PHASE_MARGIN_MIN
+    gain_margin_min: float = GAIN_MARGIN_MIN
+    delay_margin_min: float = DELAY_MARGIN_MIN
 
 
 @dataclass(frozen=True)

@@ -10,8 +10,9 @@ from __future__ import annotations
 import math
 import struct
 
-from .model import (FAULTS, REST_TIME_MAX, RIPPLE_MAX, SATURATION_MAX, SETTLING_BAND, TRIP_TIME_MAX, Acceptance,
-                    Event, Plant, Reference, Sensors, Simulation, StepDisturbance, Supervision, Uncertainty)
+from .model import (DELAY_MARGIN_MIN, FAULTS, GAIN_MARGIN_MIN, PHASE_MARGIN_MIN, REST_TIME_MAX, RIPPLE_MAX,
+                    SATURATION_MAX, SENSITIVITY_PEAK_MAX, SETTLING_BAND, TRIP_TIME_MAX, Acceptance, Event, Plant,
+                    Reference, Sensors, Simulation, StepDisturbance, Supervision, Uncertainty)
 from .reader import PARAM_RANGE, Ctx, Map, choice, describe, number, prefix_hint, short, vector
 
 # positions the simulation starts at or tracks: within what every real type (float too) represents
@@ -204,6 +205,8 @@ def _resolution(x: float, real: str) -> float:
 LIMITS = ("settling_time_max", "steady_state_error_max", "sync_error_max", "peak_error_max")
 SENSED = ("torque_ripple_max", "velocity_error_max")     # figures of the encoder and the estimator
 SUPERVISED = ("trip_time_max", "rest_time_max")          # figures of the supervisor's trip
+MARGINS = {"sensitivity_peak_max": SENSITIVITY_PEAK_MAX, "phase_margin_min": PHASE_MARGIN_MIN,   # of every loop
+           "gain_margin_min": GAIN_MARGIN_MIN, "delay_margin_min": DELAY_MARGIN_MIN}
 
 
 def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: str, sensors: Sensors | None,
@@ -216,7 +219,7 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
     an event); None: not said, known only for the task modes (never redundant), and the other modes'
     recovery_time_max without an event is then left to verify (a failing check)."""
     m = Map(ctx, value, "acceptance", LIMITS + ("torque_ripple_max", "saturation_max", "velocity_error_max",
-                                                 "recovery_time_max") + SUPERVISED)
+                                                 "recovery_time_max") + SUPERVISED + tuple(MARGINS))
     vals = [None if not m.has(k) else number(ctx, m.get(k), f"acceptance.{k}", gt=0) for k in LIMITS]
     for key in SENSED:
         if m.has(key) and sensors is None:
@@ -241,8 +244,9 @@ def read_acceptance(ctx: Ctx, value, sim: Simulation, axes, task: bool, real: st
                             "generated step watches, and its trip), and the spec has none")
     trip = number(ctx, m.get("trip_time_max", TRIP_TIME_MAX), "acceptance.trip_time_max", gt=0)
     rest = number(ctx, m.get("rest_time_max", REST_TIME_MAX), "acceptance.rest_time_max", gt=0)
+    margins = {k: number(ctx, m.get(k, default), f"acceptance.{k}", gt=0) for k, default in MARGINS.items()}
     acc = Acceptance(*vals, torque_ripple_max=ripple, saturation_max=saturation, velocity_error_max=velocity,
-                     recovery_time_max=recovery, trip_time_max=trip, rest_time_max=rest)
+                     recovery_time_max=recovery, trip_time_max=trip, rest_time_max=rest, **margins)
     # a limit on a figure the simulation never measures would fail every verify: say so now
     if acc.settling_time_max is not None:
         _check_settling(ctx, sim, axes, task, real, sensors)

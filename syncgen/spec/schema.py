@@ -189,7 +189,14 @@ SCHEMA: dict = {
             "trip_time_max": {**POSITIVE, "default": 0.005, "description": "supervision only: s from a fault "
                               "event to the supervisor's trip"},
             "rest_time_max": {**POSITIVE, "default": 0.5, "description": "supervision only: s from the trip "
-                              "until every axis is at rest"}}},
+                              "until every axis is at rest"},
+            "sensitivity_peak_max": {**POSITIVE, "default": 2.0, "description": "every loop broken at the plant "
+                                     "input: the peak of |S| = |1 / (1 + L)|"},
+            "phase_margin_min": {**POSITIVE, "default": 45.0, "description": "every loop: phase margin, deg"},
+            "gain_margin_min": {**POSITIVE, "default": 6.0, "description": "every loop: gain margin, dB, up "
+                                "and down"},
+            "delay_margin_min": {**POSITIVE, "default": 2.0, "description": "every loop: delay margin, "
+                                 "samples"}}},
         "sweep": {"type": "object", "additionalProperties": False, "required": ["gains"],
                   "description": "gain ranges for verify --sweep N and the pass/fail map of verify --plot DIR",
                   "properties": {

@@ -1,0 +1,180 @@
+"""Classical margins of the linearized discrete loop: gain, phase and delay margins, the sensitivity peak
+and the disk margins, per axis (the loop broken at that axis's torque, the others closed) and per sync
+component (broken at that component of the torque in the coupling matrix's coordinates), by python-control.
+
+The loop is the certificate's (certify.py): the generated step at rest at the operating point, with every
+observer and the sensors' estimator, around the rigid plant `a s q'' = tau` sampled under a held torque, at
+the nominal inertia (s = 1) and at the simulation's. Breaking it at a direction b of the torque (read back
+along c, c^T b = 1), the plant receives `tau_c + b (u - c^T tau_c)` and the loop's output is `y = c^T tau_c`:
+for axis k, b = c = e_k; for sync component i, b = T^-1 e_i and c = T^T e_i (the i-th component of T tau).
+Closing `u = y` gives back the certificate's loop, which `closure_error` checks on the poles.
+
+The loop transfer is L = -y/u (negative feedback); S = 1/(1 + L), T = L/(1 + L). A gain margin is where L is
+real and negative (phase crossover, interpolated by python-control on a log grid up to Nyquist, and the Nyquist
+frequency itself, where L is real): the nearest factor above 1 that destabilizes is the gain margin, the
+nearest below 1 the lower gain margin (the loops carry integrators: reducing their gain destabilizes too).
+The delay margin is PM / omega_c at every gain crossover, the smallest.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import casadi as ca
+import control
+import numpy as np
+import scipy.linalg
+
+from ..spec.model import Law, Spec
+from ..synthesis.law import Design
+from .certify import closed_loop_matrix
+
+FREQUENCIES = 4000      # log grid points, from OMEGA_LOW_FACTOR x the slowest closed-loop pole to Nyquist
+OMEGA_LOW_FACTOR = 1e-3
+CLOSURE_TOL = 1e-9      # the loop closed again must have the certificate's poles to this backward error
+
+
+@dataclass(frozen=True)
+class LoopMargins:
+    name: str                   # "q1", or "e_s[1]" for a sync component
+    where: str                  # where the loop is broken, in words
+    plant: str                  # "nominal" | "simulated_inertia"
+    sample_time: float
+    gain_margin: float          # dB the loop gain may rise by (inf: no phase crossover above)
+    lower_gain_margin: float    # dB it may fall by (inf: none below)
+    phase_crossover: float | None   # rad/s of the nearer of the two
+    phase_margin: float         # deg (inf: no gain crossover)
+    gain_crossover: float | None    # rad/s of the smallest delay margin
+    delay_margin: float         # s (inf: no gain crossover)
+    sensitivity_peak: float     # Ms = max |S|
+    sensitivity_peak_at: float  # rad/s
+    disk_gain_margin: float     # dB (balanced disk, skew 0)
+    disk_phase_margin: float    # deg
+    closure_error: float        # how far the loop closed again is from the certificate's poles (closure_error())
+    omega: np.ndarray = field(repr=False, compare=False)
+    response: np.ndarray = field(repr=False, compare=False)     # L(e^{j omega Ts})
+
+    @property
+    def delay_margin_samples(self) -> float:
+        return self.delay_margin / self.sample_time
+
+
+def judged(spec: Spec) -> bool:
+    """Whether the margins are the loop's (a linear law everywhere) or only its linear part's."""
+    return spec.control.law.type is Law.LINEAR and (spec.sync is None or spec.sync.law.type is Law.LINEAR)
+
+
+def broken_loop(d: Design, b: np.ndarray, c: np.ndarray, inertia_scale=None):
+    """(A, B, C, D) of the certificate's loop broken at the torque direction b, read back along c."""
+    spec = d.spec
+    n, nx, ts = spec.n, d.n_states, spec.sample_time
+    scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
+    a = np.array([ax.inertia for ax in spec.axes]) * scale
+    q, w, x, u = ca.SX.sym("q", n), ca.SX.sym("w", n), ca.SX.sym("x", nx), ca.SX.sym("u")
+    q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
+    ref0 = ca.DM(np.array(d.h(q0)).ravel())
+    if d.step_counts is None:
+        tau_c, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ref0, ca.DM.zeros(n))
+        sensor, sensor_next, sensor0 = [], [], []
+    else:
+        y_prev = ca.SX.sym("y_prev", n)
+        tau_c, xn = d.step_counts(x, ca.DM.ones(nx), ca.DM.ones(n), q, q - y_prev, ref0, ca.DM.zeros(n))
+        sensor, sensor_next, sensor0 = [y_prev], [q], [q0]
+    y = ca.mtimes(ca.DM(c).T, tau_c)
+    acc = (tau_c + ca.DM(b) * (u - y)) / ca.DM(a)
+    z = ca.vertcat(q, w, *sensor, x)
+    z_next = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, *sensor_next, xn)
+    f = ca.Function("broken_loop", [z, u], [ca.jacobian(z_next, z), ca.jacobian(z_next, u),
+                                            ca.jacobian(y, z), ca.jacobian(y, u)])
+    z0 = np.concatenate([q0, np.zeros(n), *sensor0, np.zeros(nx)])
+    return tuple(np.array(m) for m in f(z0, 0.0))
+
+
+def directions(d: Design) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
+    """(name, where, b, c) of every loop to break: each axis's torque, then (joint-space modes with a
+    coupling matrix) each component of T tau."""
+    n = d.spec.n
+    out = [(ax.name, f"the torque of {ax.name}", np.eye(n)[k], np.eye(n)[k]) for k, ax in enumerate(d.spec.axes)]
+    if d.T is not None and not d.is_task:
+        T_inv = np.linalg.inv(d.T)
+        for i in range(n):
+            out.append((f"e_s[{i}]", f"component {i} of T tau (row {i} of the coupling matrix)",
+                        T_inv[:, i], d.T[i, :]))
+    return out
+
+
+def closure_error(closed: np.ndarray, certificate: np.ndarray) -> float:
+    """How far the loop closed again is from having the certificate's poles, both ways: the largest
+    sigma_min(M - z I) / |M| over the eigenvalues z of the other matrix, both balanced by the certificate's
+    diagonal scaling (the states' units differ by many decades). It is the backward error: z is an exact pole
+    of a matrix that far from M. Unlike the distance between the eigenvalues it stays at rounding for the
+    repeated poles of identical axes, where a pole moves by the square root of a perturbation. On the
+    examples a loop closed with the wrong sign gives 1e-4 to 1e-2, a loop gain off by 0.1 % 1e-7 to 5e-6
+    (tests/test_margins.py)."""
+    _, (s, _) = scipy.linalg.matrix_balance(certificate, permute=False, separate=True)
+    worst = 0.0
+    pair = [M * (1.0 / s)[:, None] * s[None, :] for M in (closed, certificate)]
+    for M, other in ((pair[0], pair[1]), (pair[1], pair[0])):
+        norm, eye = max(np.linalg.norm(M, 2), 1e-300), np.eye(len(M))
+        for z in np.linalg.eigvals(other):
+            worst = max(worst, float(np.linalg.svd(M - z * eye, compute_uv=False)[-1]) / norm)
+    return float(worst)
+
+
+def _grid(A_closed: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np.ndarray:
+    """Log frequency grid from well below the slowest closed-loop pole to the Nyquist frequency."""
+    nyquist = math.pi / ts
+    rates = [abs(complex(np.log(z))) / ts for z in np.linalg.eigvals(A_closed) if abs(z) > 0]
+    slowest = min([r for r in rates if r > 0] or [nyquist * 1e-4])
+    low = min(slowest * OMEGA_LOW_FACTOR, nyquist * 1e-6)
+    return np.logspace(math.log10(low), math.log10(nyquist), frequencies)
+
+
+def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_scale=None,
+                 frequencies: int = FREQUENCIES) -> LoopMargins:
+    ts = d.spec.sample_time
+    A, B, C, D = broken_loop(d, b, c, inertia_scale)
+    L = -control.ss(A, B, C, D, dt=ts)
+    closed = A + B @ C / (1.0 - D[0, 0])             # u = y
+    closure = closure_error(closed, closed_loop_matrix(d, inertia_scale))
+    omega = _grid(closed, ts, frequencies)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")        # the grid's last point is the Nyquist frequency itself
+        resp = np.asarray(L(np.exp(1j * omega * ts))).ravel()
+        gms, pms, _, wpcs, wgcs, _ = control.stability_margins(control.frd(resp, omega, dt=ts), returnall=True)
+        _, dgm, dpm = control.disk_margins(L, omega)
+    gms, wpcs = list(np.atleast_1d(gms)), list(np.atleast_1d(wpcs))
+    at_nyquist = resp[-1]
+    if at_nyquist.real < 0 and abs(at_nyquist.imag) <= 1e-9 * abs(at_nyquist):
+        gms.append(1.0 / abs(at_nyquist))
+        wpcs.append(omega[-1])
+    up = [(g, w) for g, w in zip(gms, wpcs) if np.isfinite(g) and g > 1]
+    down = [(g, w) for g, w in zip(gms, wpcs) if np.isfinite(g) and 0 < g < 1]
+    gm, w_up = min(up) if up else (math.inf, None)
+    lgm, w_down = max(down) if down else (0.0, None)
+    gm_db = 20 * math.log10(gm) if np.isfinite(gm) else math.inf
+    lgm_db = -20 * math.log10(lgm) if lgm > 0 else math.inf
+    w_pc = w_up if gm_db <= lgm_db else w_down
+    pm, w_gc, delay = math.inf, None, math.inf
+    for p, w in zip(np.atleast_1d(pms), np.atleast_1d(wgcs)):
+        if not (np.isfinite(p) and np.isfinite(w) and w > 0):
+            continue
+        pm = min(pm, float(p))
+        dm = max(math.radians(float(p)), 0.0) / float(w)     # a negative phase margin: no delay to spare
+        if dm < delay:
+            delay, w_gc = dm, float(w)
+    S = np.abs(1.0 / (1.0 + resp))
+    i = int(np.argmax(S))
+    return LoopMargins(name, where, plant, ts, gm_db, lgm_db, None if w_pc is None else float(w_pc), pm, w_gc,
+                       delay, float(S[i]), float(omega[i]), float(dgm), float(dpm), closure, omega, resp)
+
+
+def margins(d: Design) -> list[LoopMargins]:
+    """Every loop's margins, at the nominal plant and (when the simulation scales the inertia) the simulated."""
+    plants = [("nominal", None)]
+    if any(s != 1.0 for s in d.spec.simulation.plant.inertia_scale):
+        plants.append(("simulated_inertia", d.spec.simulation.plant.inertia_scale))
+    return [loop_margins(d, name, where, b, c, plant, scale)
+            for plant, scale in plants for name, where, b, c in directions(d)]

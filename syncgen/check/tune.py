@@ -1,0 +1,349 @@
+"""`syncgen tune`: the gains of a linear-law design from a closed-loop requirement (docs/derivation.md,
+"Tuning from a requirement").
+
+The rules:
+- **The error's poles.** With the equivalent-control observer the linear law is a PI on sigma, and with
+  C = K = p every component of the control error decays as a critically damped double pole at -p:
+  e(t) = e(0) (1 + p t) e^(-p t). Its 2% settling time is SETTLING_FACTOR / p, and the -3 dB bandwidth of
+  the reference response p^2 / (s + p)^2 is BANDWIDTH_FACTOR p. In the modes with a sync loop the
+  difference coordinates (the rows of T that sum to zero; in coupled_control, the sync loop) get their own
+  pole p_s, from --sync-bandwidth.
+- **The observers.** The equivalent-control observers are placed at r_L p_max and the disturbance
+  estimator (the DOB, and the sensors' estimator) at r_e p_max, p_max the fastest pole. The ratios
+  are searched over RATIOS_L x RATIOS_E, preferring the strongest disturbance rejection (the largest r_L,
+  then the r_e in the order of RATIOS_E), and a pair is feasible when verify's static checks pass (the
+  observers' discretization l Ts and separation), the certificate is stable, every axis's loop meets the
+  margin thresholds, and the predicted quantization ripple fits the ripple budget.
+- **The torque.** The step of the reference needs a_k |(T^-1 diag(p_i^2) T (ref(0) - q(0)))_k| at the
+  first sample, plus the load and a sine reference's own a A (2 pi f)^2: within each torque limit.
+- **The verdict is verify's.** The tuned spec is verified in full; a requirement no pair meets, or whose
+  tuned spec fails verify, is infeasible, and tune names what limits it and the best requirement found
+  that is feasible (by bisection on p).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import SyncgenError
+from ..spec.loader import loads
+from ..spec.model import Law, Mode, Spec
+from ..spec.rewrite import with_values
+from ..synthesis.law import Design, design
+from . import certify, margins, noise
+from .margincheck import shortfalls
+from .verify import static_checks
+
+SETTLING_FACTOR = 5.8339             # (1 + x) e^-x = 0.02 at x = 5.8339: the double pole's 2% settling time x / p
+BANDWIDTH_FACTOR = math.sqrt(math.sqrt(2.0) - 1.0)   # |p^2 / (j w + p)^2| = 1/sqrt 2 at w = 0.6436 p
+RATIOS_L = (300.0, 100.0, 30.0, 10.0, 3.0)        # equivalent-control observer / p, strongest first
+RATIOS_E = (10.0, 30.0, 3.0, 100.0)               # disturbance estimator / p_max, in the order tried
+SCREEN_FREQUENCIES = 800              # the screening's grid (verify uses margins.FREQUENCIES)
+RIPPLE_PP_PER_RMS = 3.0               # the ripple budget is peak to peak; the prediction is an RMS
+BISECTIONS = 8                        # steps of the search for the best feasible pole (a factor 2^(1/2^8))
+VERIFY_TRIES = 4                      # screened designs verified in full before tune gives up
+DIFFERENCE_TOL = 1e-9                 # a row of T whose sum is this small (relative) is a difference coordinate
+
+
+class TuneError(SyncgenError):
+    """The request does not fit the spec (exit 2): a nonlinear law, --sync-bandwidth without a sync loop."""
+
+
+class Infeasible(SyncgenError):
+    """No gains meet the requirement (exit 1): `limit` says what limits it, `best` the best feasible pole."""
+
+    exit_code = 1
+
+    def __init__(self, message: str, limit: str, best: float | None):
+        self.limit, self.best = limit, best
+        super().__init__(message)
+
+
+@dataclass(frozen=True)
+class Choice:
+    p: float                      # rad/s, the common mode's (or every coordinate's) pole
+    p_sync: float | None          # rad/s, the difference coordinates'
+    ratio_l: float
+    ratio_e: float
+    values: dict                  # spec path -> value, what tune writes
+    spec: Spec
+    design: Design
+    worst: tuple[str, float]      # the margin figure nearest its threshold: (what, figure / threshold)
+    ripple: np.ndarray | None     # predicted RMS per axis (sensors only)
+    torque: np.ndarray            # predicted peak torque per axis
+
+
+def pole(bandwidth_hz: float | None = None, settling_time: float | None = None) -> float:
+    """p of the double pole for a -3 dB bandwidth (Hz) or a 2% settling time (s)."""
+    if settling_time is not None:
+        return SETTLING_FACTOR / settling_time
+    return 2.0 * math.pi * bandwidth_hz / BANDWIDTH_FACTOR
+
+
+def settling_of(p: float) -> float:
+    return SETTLING_FACTOR / p
+
+
+def bandwidth_of(p: float) -> float:
+    return BANDWIDTH_FACTOR * p / (2.0 * math.pi)
+
+
+def check_request(spec: Spec, sync: bool) -> None:
+    """Refuse what tune cannot do with this spec (TuneError, exit 2)."""
+    for path, loop in (("control.law.type", spec.control), ("control.sync.law.type", spec.sync)):
+        if loop is not None and loop.law.type is not Law.LINEAR:
+            raise TuneError(f"tune places the poles of the linear law; the {loop.law.type.value} law's gains "
+                            "are not tuned (tune a linear law, then change the law)", path, source=spec.source)
+    if sync and not _has_sync(spec):
+        raise TuneError(f"mode '{spec.coupling.mode.value}' has no difference coordinates of its own to tune "
+                        "(--sync-bandwidth needs mode sync, task_sync or coupled_control)",
+                        "coupling.mode", source=spec.source)
+
+
+def _has_sync(spec: Spec) -> bool:
+    return spec.coupling.mode in (Mode.SYNC, Mode.TASK_SYNC, Mode.COUPLED_CONTROL)
+
+
+def _difference_rows(T: np.ndarray) -> np.ndarray:
+    """Which rows of T are difference coordinates (sum to zero: blind to the common motion)."""
+    return np.abs(T.sum(axis=1)) <= DIFFERENCE_TOL * np.abs(T).sum(axis=1)
+
+
+def gain_values(spec: Spec, d0: Design, p: float, p_sync: float | None, ratio_l: float, ratio_e: float) -> dict:
+    """The spec paths tune sets and their values."""
+    n = spec.n
+    poles = np.full(n, p)
+    values = {}
+    if spec.coupling.mode is Mode.COUPLED_CONTROL:     # the sync loop at p_sync, or with the tracking loop
+        ps = p if p_sync is None else p_sync
+        for key, v in (("C", ps), ("law.K", ps), ("observer_gain", ratio_l * max(p, ps))):
+            values[f"control.sync.{key}"] = v
+    elif p_sync is not None:
+        poles = np.where(_difference_rows(d0.T), p_sync, p)
+    values["control.C"] = [float(v) for v in poles]
+    values["control.law.K"] = [float(v) for v in poles]
+    fastest = max(p, p_sync or 0.0)
+    values["control.observer_gain"] = ratio_l * fastest
+    if spec.dob_gain is not None:
+        values["disturbance_observer.gain"] = ratio_e * fastest
+    if spec.sensors is not None:
+        values["sensors.estimator.bandwidth"] = ratio_e * fastest
+    return values
+
+
+def peak_torque(spec: Spec, d: Design, p: float, p_sync: float | None) -> np.ndarray:
+    """The torque the reference asks for at the first sample of the run, per axis (nan in the task modes,
+    where it goes through J and is left to verify's saturation check)."""
+    n, sim = spec.n, spec.simulation
+    if d.is_task:
+        return np.full(n, np.nan)
+    a = np.array([ax.inertia for ax in spec.axes]) * np.asarray(sim.plant.inertia_scale, dtype=float)
+    ref = sim.reference
+    q0 = np.asarray(sim.initial_position or [0.0] * n, dtype=float)
+    if ref.type == "constant":
+        step, extra = np.asarray(ref.value, dtype=float) - q0, np.zeros(n)
+    else:
+        offset = np.asarray(ref.offset or [0.0] * n, dtype=float)
+        phase = np.asarray(ref.phase or [0.0] * n, dtype=float)
+        amplitude = np.asarray(ref.value, dtype=float)
+        step = offset + amplitude * np.sin(phase) - q0
+        extra = a * np.abs(amplitude) * (2 * math.pi * ref.frequency) ** 2
+    if p_sync is None or spec.coupling.mode is Mode.COUPLED_CONTROL:
+        accel = p ** 2 * step if p_sync is None else max(p, p_sync) ** 2 * step
+    else:
+        rates = np.where(_difference_rows(d.T), p_sync, p) ** 2
+        accel = np.linalg.solve(d.T, rates * (d.T @ step))
+    return a * np.abs(accel) + extra + np.abs(np.asarray(sim.plant.load, dtype=float))
+
+
+def _margin_slack(d: Design) -> tuple[bool, tuple[str, float], str]:
+    """(every axis loop meets the thresholds at the nominal and the simulated inertia, the figure nearest its
+    threshold, what falls short)."""
+    acc = d.spec.acceptance
+    worst, short = ("", math.inf), ""
+    plants = [("nominal", None)]
+    if any(v != 1.0 for v in d.spec.simulation.plant.inertia_scale):
+        plants.append(("simulated_inertia", d.spec.simulation.plant.inertia_scale))
+    for (name, where, b, c), (plant, scale) in itertools.product(margins.directions(d)[:d.spec.n], plants):
+        m = margins.loop_margins(d, name, where, b, c, plant, scale, frequencies=SCREEN_FREQUENCIES)
+        for what, ratio in ((f"{name} Ms", acc.sensitivity_peak_max / m.sensitivity_peak),
+                            (f"{name} phase margin", m.phase_margin / acc.phase_margin_min),
+                            (f"{name} gain margin", min(m.gain_margin, m.lower_gain_margin) / acc.gain_margin_min),
+                            (f"{name} delay margin", m.delay_margin_samples / acc.delay_margin_min)):
+            if ratio < worst[1]:
+                worst = (what, ratio)
+        if not short and shortfalls(m, acc):
+            short = f"{name} ({plant.replace('_', ' ')}): " + "; ".join(s for _, s in shortfalls(m, acc))
+    return not short, worst, short
+
+
+def candidates(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None, limits: list[str]):
+    """Every feasible ratio pair at pole p, as a Choice, in the order of preference; what ruled out the
+    others is appended to `limits`."""
+    slowest, most = settling_of(min(p, p_sync or p)), spec.acceptance.settling_time_max
+    if most is not None and slowest > most:
+        limits.append(f"acceptance.settling_time_max: the double pole at {min(p, p_sync or p):.4g} rad/s settles in "
+                      f"{slowest:.4g} s, the spec allows {most:g} s: ask for a bandwidth of at least "
+                      f"{bandwidth_of(SETTLING_FACTOR / most):.4g} Hz")
+        return
+    torque_need = peak_torque(spec, d0, p, p_sync)      # the gains do not change it: once, before them
+    over = [(ax.name, t, ax.torque_limit) for ax, t in zip(spec.axes, torque_need)
+            if ax.torque_limit is not None and np.isfinite(t) and t > ax.torque_limit]
+    if over:
+        name, t, lim = max(over, key=lambda o: o[1] / o[2])
+        limits.append(f"torque_limit: the reference's step at this bandwidth needs {t:.3g} on {name}, "
+                      f"its limit is {lim:g}")
+        return
+    for ratio_l in RATIOS_L:
+        for ratio_e in RATIOS_E if (spec.dob_gain is not None or spec.sensors is not None) else RATIOS_E[:1]:
+            values = gain_values(spec, d0, p, p_sync, ratio_l, ratio_e)
+            try:
+                s = loads(with_values(text, values), spec.source)
+                d = design(s, emit_c=False, check_domain=False)
+            except SyncgenError as exc:
+                limits.append(f"the gains leave the format's ranges ({exc.message})")
+                continue
+            static = [c for c in static_checks(d) if not c.passed]
+            if static:
+                limits.append(f"{static[0].path}: {static[0].name} {static[0].value:.4g}, needs {static[0].threshold}"
+                              if not isinstance(static[0].value, str) else f"{static[0].path}: {static[0].name}")
+                continue
+            if not certify.certify(d).stable:
+                limits.append(f"sample_time: unstable with the observers at {ratio_l:g} p and {ratio_e:g} p")
+                continue
+            ok, worst, short = _margin_slack(d)
+            if not ok:
+                limits.append(f"margins ({short})")
+                continue
+            ripple = None
+            if s.sensors is not None:
+                ripple, _ = noise.prediction(d)
+                if ripple is None:
+                    limits.append("no stationary ripple (the count path's loop is not stable)")
+                    continue
+                over = [(ax.name, RIPPLE_PP_PER_RMS * r, s.acceptance.torque_ripple_max * ax.torque_limit)
+                        for ax, r in zip(s.axes, ripple) if ax.torque_limit is not None]
+                over = [o for o in over if o[1] > o[2]]
+                if over:
+                    name, pp, lim = over[0]
+                    limits.append(f"sensors: the encoders' ripple, about {pp:.3g} peak to peak on {name} with the "
+                                  f"estimator at {values.get('sensors.estimator.bandwidth'):.4g}, exceeds the budget "
+                                  f"{lim:.3g}")
+                    continue
+            yield Choice(p, p_sync, ratio_l, ratio_e, values, s, d, worst, ripple, torque_need)
+
+
+def screen(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None) -> tuple[Choice | None, str]:
+    """The first feasible ratio pair at pole p (None, and what ruled out the last pair tried, if none is)."""
+    limits: list[str] = []
+    first = next(candidates(spec, text, d0, p, p_sync, limits), None)
+    return first, (limits[-1] if limits else "")
+
+
+@dataclass(frozen=True)
+class Tuned:
+    choice: Choice
+    text: str                     # the tuned spec
+    report: object                # verify's Report of it
+    settling_time: float          # s, predicted (the slowest coordinate's double pole)
+
+
+def _what(p: float, settling: bool) -> str:
+    return f"settling time {settling_of(p):.4g} s" if settling else f"bandwidth {bandwidth_of(p):.4g} Hz"
+
+
+def binding(limits: list[str]) -> str:
+    """What rules the ratio pairs out, in words: each distinct kind of limit once (the first ratio pair's
+    wording), those within the format's ranges first (a pair outside them is the ratio's doing, not the
+    requirement's)."""
+    kinds: dict[str, str] = {}
+    for text in limits:
+        kinds.setdefault(text.split(" (")[0].split(":")[0], text)
+    inside = [v for k, v in kinds.items() if not k.startswith("the gains leave")]
+    shown = (inside or list(kinds.values()))[:3]
+    return "; and ".join(shown) if shown else "nothing"
+
+
+def best_pole(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None) -> float | None:
+    """The largest pole below p (the sync pole in proportion) that screens feasible, by halving then
+    bisection on a log scale; None if none is within 2^-20 of p."""
+    ratio = None if p_sync is None else p_sync / p
+    feasible = lambda x: screen(spec, text, d0, x, None if ratio is None else ratio * x)[0] is not None  # noqa: E731
+    lo = p / 2
+    for _ in range(20):
+        if feasible(lo):
+            break
+        lo /= 2
+    else:
+        return None
+    hi = min(2 * lo, p)
+    for _ in range(BISECTIONS):
+        mid = math.sqrt(lo * hi)
+        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    return lo
+
+
+def tune(spec: Spec, text: str, p: float, p_sync: float | None = None, settling: bool = False,
+         verify=None) -> Tuned:
+    """The tuned spec for the pole p (and p_sync for the difference coordinates). `settling`: the request was
+    a settling time (the messages say so). `verify(spec) -> Report`. Raises TuneError, Infeasible."""
+    check_request(spec, p_sync is not None)
+    d0 = design(spec, emit_c=False, check_domain=False)
+    limits: list[str] = []
+    first = None
+    for k, choice in enumerate(candidates(spec, text, d0, p, p_sync, limits)):
+        header = (f"tuned by syncgen tune: {_what(p, settling)} (p = {p:.4g} rad/s"
+                  + (f", sync p = {p_sync:.4g} rad/s" if p_sync else "")
+                  + f"; observers at {choice.ratio_l:g} p, estimator at {choice.ratio_e:g} p)")
+        tuned = with_values(text, choice.values, header=header)
+        report = verify(loads(tuned, spec.source))
+        if report.passed:
+            return Tuned(choice, tuned, report, settling_of(min(p, p_sync or p)))
+        first = first or [c for c in report.checks if not c.passed]
+        if k + 1 >= VERIFY_TRIES:
+            break
+    if first is not None:
+        raise Infeasible(f"the gains for the requested {_what(p, settling)} pass the screening but fail verify: "
+                         + "; ".join(f"{c.name} ({c.value} {c.threshold})" for c in first[:4])
+                         + (f" and {len(first) - 4} more" if len(first) > 4 else "")
+                         + f" (the first of {min(k + 1, VERIFY_TRIES)} screened designs tried)",
+                         first[0].path or first[0].name, None)
+    best = best_pole(spec, text, d0, p, p_sync)
+    limit = binding(limits)
+    raise Infeasible(f"no gains meet the requested {_what(p, settling)}: limited by {limit}; "
+                     + ("nothing feasible was found below it" if best is None else
+                        f"the best the screening finds is {_what(best, settling)} (verify judges it: ask for it)"),
+                     limit, best)
+
+
+def summary(t: Tuned) -> str:
+    """The predicted figures and the constraint nearest its limit, for the terminal."""
+    c, spec = t.choice, t.choice.spec
+    lines = [f"tuned {spec.name}: C = K = {c.p:.4g} rad/s" + (f", sync {c.p_sync:.4g} rad/s" if c.p_sync else "")
+             + f"; equivalent-control observer {c.ratio_l:g} x, disturbance estimator {c.ratio_e:g} x",
+             f"  predicted settling time {settling_of(c.p):.4g} s, bandwidth {bandwidth_of(c.p):.4g} Hz"]
+    loops = margins.margins(c.design)
+    worst = min(loops, key=lambda m: m.phase_margin)
+    lines.append(f"  margins (worst of {len(loops)} loops): PM {worst.phase_margin:.3g} deg, "
+                 f"GM +{min(m.gain_margin for m in loops):.3g} / -{min(m.lower_gain_margin for m in loops):.3g} dB, "
+                 f"delay {min(m.delay_margin_samples for m in loops):.3g} samples, "
+                 f"Ms {max(m.sensitivity_peak for m in loops):.3g}")
+    room = [(f"margins: {c.worst[0]}", c.worst[1])]
+    for ax, need in zip(spec.axes, c.torque):
+        if ax.torque_limit is not None and np.isfinite(need):
+            room.append((f"torque_limit of {ax.name}: the reference's step needs {need:.3g} of {ax.torque_limit:g}",
+                         ax.torque_limit / need if need > 0 else math.inf))
+    if c.ripple is not None:
+        for ax, r in zip(spec.axes, c.ripple):
+            if ax.torque_limit is not None:
+                budget = spec.acceptance.torque_ripple_max * ax.torque_limit
+                room.append((f"ripple of {ax.name}: about {RIPPLE_PP_PER_RMS * r:.3g} p-p of {budget:.3g}",
+                             budget / (RIPPLE_PP_PER_RMS * r) if r > 0 else math.inf))
+    what, headroom = min(room, key=lambda r: r[1])
+    lines.append(f"  limiting constraint: {what} (headroom {headroom:.3g}x)")
+    lines.append(f"  verify: all {len(t.report.checks)} checks passed")
+    return "\n".join(lines)
