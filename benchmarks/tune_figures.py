@@ -10,7 +10,8 @@
    at B with the differences at 20 B; the integral over the transient (t from 0 to the step disturbance)
    of the spread max_k e_k - min_k e_k, for the tuned and for the original specs (target ratio >= 10x).
 3. New machines (tests/machines/*.yaml) at the bandwidth a machine builder would ask for; an infeasible
-   request is asked again just below the best feasible bandwidth tune names, which must then tune and verify.
+   request is asked again just below the best bandwidth tune's screening finds, and the outcome printed
+   (the screening predicts; verify may still refuse it, and then says why).
    Last, an infeasible request on purpose (the rig at 2000 Hz) and a refused one (a sliding law): the messages.
 """
 

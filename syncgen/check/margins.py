@@ -23,7 +23,6 @@ import warnings
 from dataclasses import dataclass, field
 
 import casadi as ca
-import control
 import numpy as np
 import scipy.linalg
 
@@ -134,6 +133,8 @@ def _grid(A_closed: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np
 
 def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_scale=None,
                  frequencies: int = FREQUENCIES) -> LoopMargins:
+    import control          # here: python-control imports matplotlib, which `syncgen build` must not touch
+
     ts = d.spec.sample_time
     A, B, C, D = broken_loop(d, b, c, inertia_scale)
     L = -control.ss(A, B, C, D, dt=ts)
