@@ -4,8 +4,9 @@ messages separated by NUL bytes on file descriptors 3 and 4, so no websocket cli
 `load(path)` opens a page by its file:// URL, waits for its load event and returns what the tests
 judge: every console message and exception the page caused (console.error, uncaught exceptions,
 and the browser's own log entries: a resource that failed to load, a CSP violation), every <img>
-with its natural size, the rows of the checks table as the browser shows them, the number of
-script elements, and optionally a full-page PNG screenshot.
+with its natural size, the rows of the checks table as the browser shows them, the margins section
+(its checks table, its Bode and Nyquist images, its explanation), the number of script elements,
+and optionally a full-page PNG screenshot.
 """
 
 from __future__ import annotations
@@ -49,7 +50,14 @@ JSON.stringify({
   specText: (document.getElementById('spec-text') || {textContent: null}).textContent,
   description: (document.querySelector('.description') || {textContent: null}).textContent,
   apiSymbols: Array.from(document.querySelectorAll('#api-table tr td:first-child'), td => td.innerText),
-  bode: !!document.getElementById('bode-placeholder'),
+  margins: {
+    checks: Array.from(document.querySelectorAll('#margins-table tr[data-check]'), tr => Array.from(tr.cells, td => td.innerText)),
+    images: Array.from(document.querySelectorAll('#margins ~ figure img[data-kind]'), i => ({
+      kind: i.dataset.kind, plant: i.dataset.plant, width: i.naturalWidth, height: i.naturalHeight,
+      shownWidth: i.width, transparent: transparentPixels(i)})),
+    what: (document.getElementById('margins-what') || {innerText: null}).innerText,
+    notJudged: !!document.getElementById('margins-not-judged'),
+    placeholder: !!document.getElementById('bode-placeholder')},
   title: document.title})"""
 
 

@@ -65,7 +65,9 @@ def test_map_cells_agree_with_verify_of_the_point(i, j, passes):
 def test_without_a_map_plot_says_so(tmp_path):
     report = verify(loads(BASE), plot_dir=tmp_path)
     check = next(c for c in report.checks if c.name == "robustness.gain_map")
-    assert check.value == "no map" and check.passed and list(tmp_path.iterdir()) == []
+    assert check.value == "no map" and check.passed
+    names = sorted(p.name for p in tmp_path.iterdir())       # the margins' Bode and Nyquist plots, no map
+    assert names and all("_bode_" in n or "_nyquist_" in n for n in names), names
 
 
 def test_unwritable_plot_folder_is_refused_before_the_work(tmp_path):

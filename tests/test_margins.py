@@ -270,3 +270,21 @@ def test_margins_of_the_sync_spec():
     assert all(m.closure_error <= M.CLOSURE_TOL for m in ms)
     for _, _, b, c in M.directions(d):
         assert c @ b == pytest.approx(1.0)
+
+
+def test_the_batched_response_and_the_disk_margins_are_python_controls():
+    """M.response and M.disk_margins replace python-control's per-frequency evaluation (30x
+    slower on these loops): the same numbers."""
+    import control
+    d = design(load(ROOT / "specs" / "paper4_coupled_error.yaml"), emit_c=False)
+    name, where, b, c = M.directions(d)[0]
+    A, B, C, D = M.broken_loop(d, b, c)
+    ts = d.spec.sample_time
+    omega = np.logspace(0, np.log10(np.pi / ts) - 0.01, 300)
+    L = -control.ss(A, B, C, D, dt=ts)
+    ours = -M.response(A, B, C, D, np.exp(1j * omega * ts))
+    theirs = np.asarray(L(np.exp(1j * omega * ts))).ravel()
+    assert np.max(np.abs(ours - theirs) / np.abs(theirs)) < 1e-9
+    _, dgm, dpm = control.disk_margins(L, omega)
+    ours_gm, ours_pm = M.disk_margins(ours)
+    assert ours_gm == pytest.approx(dgm, rel=1e-9) and ours_pm == pytest.approx(dpm, rel=1e-9)

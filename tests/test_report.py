@@ -1,5 +1,8 @@
 """`syncgen report`: one self-contained HTML page, checked in a real (headless) Chromium.
 
+Every report is checked for its loop margins too: the margins section lists that run's `margins.*`
+checks (failing first) and shows one Bode and one Nyquist plot per plant, as PNG data: URIs.
+
 The browser check (tests/report_browser.py, the DevTools protocol over a pipe) fails a page on any
 console error, uncaught exception or browser error log entry (a resource that did not load, a CSP
 violation), and on any <img> without a natural size; the first tests prove it catches each.
@@ -19,6 +22,7 @@ import pytest
 from conftest import ROOT, SPECS
 from report_browser import INSTALL_HINT, Browser, broken_images, find_chromium
 from syncgen.check import report as rp
+from syncgen.check.margins import judged
 from syncgen.check.report_header import parse_header
 from syncgen.check.verify import Check, Report
 from syncgen.emit import codegen
@@ -103,12 +107,63 @@ def plots_of(spec_path) -> int:
     return 4 + (load(spec_path).sensors is not None)
 
 
-def _assert_rendered(r, n_plots=4):
+def plants_of(spec_path) -> list[str]:
+    """The plants the margins are computed at: the nominal, and the simulation's when it scales the inertia."""
+    return ["nominal"] + ["simulated_inertia"] * any(s != 1.0 for s in load(spec_path).simulation.plant.inertia_scale)
+
+
+def _assert_rendered(r, spec_path):
+    """No error, every image decodes (the simulation's and the margins'), no script, and the margins
+    section is the real one: its checks, one Bode and one Nyquist plot per plant, its explanation."""
+    plants = plants_of(spec_path)
     assert r.errors == [], r.errors
-    assert len(r.facts["images"]) == n_plots and broken_images(r.facts) == [], r.facts["images"]
+    assert len(r.facts["images"]) == plots_of(spec_path) + 2 * len(plants), r.facts["images"]
+    assert broken_images(r.facts) == [], r.facts["images"]
     assert all(i["src"].startswith("data:image/png;base64,") for i in r.facts["images"])
     assert r.facts["scripts"] == 0
-    assert r.facts["bode"]
+    m = r.facts["margins"]
+    assert not m["placeholder"]
+    assert [(i["kind"], i["plant"]) for i in m["images"]] == [(k, p) for p in plants for k in ("bode", "nyquist")]
+    assert all(i["width"] > 0 and i["height"] > 0 and i["transparent"] == 0 for i in m["images"]), m["images"]
+    names = [row[1] for row in m["checks"]]
+    assert "margins.closure" in names
+    assert {n.rsplit(".", 1)[1] for n in names if n.count(".") == 2} == set(plants)
+    assert "broken at the plant input" in m["what"] and "acceptance" in m["what"]
+    assert ("simulation.plant.inertia_scale" in m["what"]) == (len(plants) == 2)
+    assert m["notJudged"] == (not judged(load(spec_path)))
+
+
+def _assert_margins_are_the_report(rows, report: Report):
+    """The margins section's table against the margins.* checks of that run, failing first."""
+    records = [c for c in json.loads(json.dumps(report.as_dict()))["checks"] if c["name"].startswith("margins.")]
+    want = [c for c in records if not c["passed"]] + [c for c in records if c["passed"]]
+    assert want and [row[1] for row in rows] == [c["name"] for c in want]
+    for (verdict, name, figure, threshold, path, detail), c in zip(rows, want):
+        assert (verdict, threshold, path) == ("PASS" if c["passed"] else "FAIL", c["threshold"], c["path"]), name
+        assert figure == rp.figure_text(c["value"]) and detail.strip() == c["detail"].strip(), name
+
+
+MARGIN_IMG = re.compile(r'<img src="(data:image/png;base64,[^"]*)" width="(\d+)" height="(\d+)" alt="[^"]*" '
+                        r'data-kind="(\w+)" data-plant="(\w+)">')
+
+
+def _assert_margin_pngs(html: str, spec_path, dpi=rp.REPORT_DPI):
+    """The margins' images decode as PNGs (in Python, apart from the browser), one Bode and one Nyquist per
+    plant, each shown at the simulation plots' scale (its pixels x dpi / the resolution it records)."""
+    from PIL import Image
+
+    section = html[html.index('<h2 id="margins">'):html.index('<h2 id="api">')]
+    found = MARGIN_IMG.findall(section)
+    assert [(k, p) for *_, k, p in found] == [(k, p) for p in plants_of(spec_path) for k in ("bode", "nyquist")]
+    for uri, width, height, kind, plant in found:
+        data = base64.b64decode(uri.split(",", 1)[1], validate=True)
+        assert data[:8] == b"\x89PNG\r\n\x1a\n", (kind, plant)
+        Image.open(io.BytesIO(data)).verify()
+        with Image.open(io.BytesIO(data)) as im:
+            im.load()
+            scale = dpi / im.info["dpi"][0]
+            assert (int(width), int(height)) == (round(im.width * scale), round(im.height * scale)), (kind, plant)
+            assert im.width >= 600 and im.height >= 400, (kind, plant, im.size)
 
 
 def _assert_table_is_the_report(rows, report: Report):
@@ -134,8 +189,10 @@ def test_report_renders_and_equals_verify_json(browser, tmp_path, spec_path):
     path, report = rp.write_report(load(spec_path), out)
     assert path == out and not [p for p in tmp_path.iterdir() if p != out]     # no temporary left
     r = browser.load(out, screenshot=True)
-    _assert_rendered(r, plots_of(spec_path))
+    _assert_rendered(r, spec_path)
     _assert_table_is_the_report(r.facts["checks"], report)
+    _assert_margins_are_the_report(r.facts["margins"]["checks"], report)
+    _assert_margin_pngs(out.read_text(), spec_path)
     assert r.screenshot[:8] == b"\x89PNG\r\n\x1a\n"
     (tmp_path / "report.png").write_bytes(r.screenshot)
     assert r.facts["specText"] == spec_path.read_text()
@@ -148,6 +205,48 @@ def test_failing_checks_come_first_and_the_summary_says_so():
     html = rp.render(spec, "text", Report("s.yaml", checks, 0.5), None, None, note="none asked")
     assert re.findall(r'data-check="([^"]+)"', html) == ["b.fail", "d.fail", "a.pass", "c.pass"]
     assert "2 of 4 checks FAILED" in html and "No plots: none asked" in html
+
+
+def test_the_margins_section_shows_the_margin_checks_failing_first_and_says_what_the_loops_are():
+    spec = load(COUPLED_CONTROL)
+    checks = (Check("stability.x", 1.0, "< 1", True),
+              Check("margins.q1.nominal", "PM 50", "Ms<=2 PM>=45", True, "acceptance", "loop broken at q1"),
+              Check("margins.q2.nominal", "PM 20", "Ms<=2 PM>=45", False, "acceptance.phase_margin_min", "short"),
+              Check("margins.e_s[0].simulated_inertia", "PM 60", "Ms<=2 PM>=45", True, "acceptance"),
+              Check("margins.closure", 1e-15, "<= 1e-09", True))
+    html = rp.render(spec, "text", Report("s.yaml", checks, 0.5), None, None, note="none asked")
+    section = html[html.index('<h2 id="margins">'):html.index('<h2 id="api">')]
+    assert re.findall(r'data-check="([^"]+)"', section) == [
+        "margins.q2.nominal", "margins.q1.nominal", "margins.e_s[0].simulated_inertia", "margins.closure"]
+    assert "acceptance.phase_margin_min" in section and "bode-placeholder" not in html
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", "", section))
+    acc = spec.acceptance
+    assert "broken at the plant input, the other loops closed" in text
+    assert "(q1, q2)" in text and "(e_s[0])" in text and "at the nominal inertia and at the simulation" in text
+    assert (f"Ms &lt;= {acc.sensitivity_peak_max:g}, phase margin &gt;= {acc.phase_margin_min:g} deg, "
+            f"gain margin &gt;= {acc.gain_margin_min:g} dB") in text
+    assert "Not judged" not in text and "No margin plots: none were drawn" in text
+    sliding = load(ROOT / "specs" / "paper4_sliding.yaml")
+    assert not judged(sliding)
+    html = rp.render(sliding, "text", Report("s.yaml", checks, 0.5), None, None, margin_note="not drawn here")
+    text = re.sub(r"\s+", " ", re.sub(r"<[^>]+>", "", html))
+    assert "Not judged." in text and "control.law sliding" in text and "linear part's" in text
+    assert "No margin plots: not drawn here" in text
+
+
+def test_margin_images_are_one_bode_and_one_nyquist_per_plant_at_the_report_scale():
+    from syncgen.check.margins import margins
+
+    spec = load(GANTRY)
+    images = rp.margin_images(spec, margins(design(spec)))
+    assert [(i["kind"], i["plant"]) for i in images] == [(k, p) for p in plants_of(GANTRY) for k in ("bode", "nyquist")]
+    html = rp.render(spec, "text", Report("s.yaml", (), 0.5), [{"kind": "k", "title": "t", "width": 1, "height": 1,
+                                                               "uri": GOOD_PNG}], None, margin_plots=images)
+    _assert_margin_pngs(html, GANTRY)
+    numbers = re.findall(r"<figcaption>Figure (\d+) ", html)
+    assert numbers == [str(k) for k in range(1, 2 + len(images))]
+    with pytest.raises(ValueError):
+        rp.png_display_size(b"GIF89a" + bytes(30))
 
 
 def test_hostile_spec_text_is_escaped(browser, tmp_path):
@@ -163,7 +262,7 @@ def test_hostile_spec_text_is_escaped(browser, tmp_path):
     html = out.read_text()
     assert "<script" not in html.lower() and "<b id" not in html
     r = browser.load(out)
-    _assert_rendered(r, plots_of(spec_path))
+    _assert_rendered(r, spec_path)
     assert r.facts["specText"] == text
     assert r.facts["description"] == "<script>console.error(1)</script><img src=x onerror=alert(2)> &amp;"
 
@@ -191,7 +290,7 @@ def test_sweep_results_are_shown(browser, tmp_path):
     assert r.returncode == 0, r.stderr
     html = out.read_text()
     assert 'id="robustness-table"' in html and "robustness.pass_rate" in html and "of 3 runs meet acceptance" in html
-    _assert_rendered(browser.load(out), plots_of(ROOT / "specs" / "paper4_coupled_error.yaml"))
+    _assert_rendered(browser.load(out), ROOT / "specs" / "paper4_coupled_error.yaml")
 
 
 # --- the command: exit status, atomic write ----------------------------------------------------------
@@ -236,4 +335,5 @@ def test_cli_exit_codes_and_nothing_half_written(tmp_path):
 def test_every_example_spec_renders(browser, tmp_path, spec_path):
     out = tmp_path / f"{spec_path.stem}.html"
     rp.write_report(load(spec_path), out, dpi=60)
-    _assert_rendered(browser.load(out), plots_of(spec_path))
+    _assert_rendered(browser.load(out), spec_path)
+    _assert_margin_pngs(out.read_text(), spec_path, dpi=60)

@@ -72,7 +72,7 @@ def test_an_infeasible_request_names_its_limit_and_the_best_feasible_and_writes_
     out = tmp_path / "tuned.yaml"
     r = run("tune", RIG, "--bandwidth", 2000, "-o", out)
     assert r.returncode == 1, r.stdout + r.stderr
-    assert "limited by" in r.stderr and "the best the screening finds is bandwidth" in r.stderr, r.stderr
+    assert "limited by" in r.stderr and "the best feasible found is bandwidth" in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
     assert not out.exists() and list(tmp_path.iterdir()) == []
 
@@ -148,3 +148,25 @@ def test_tune_on_random_specs_gives_a_verified_spec_or_a_named_infeasibility(see
         return
     # what tune returns verifies again from its text alone
     assert tuned.report.passed and verify(loads(tuned.text)).passed
+
+
+# one example of each kind tune meets: tracking with a DOB, sync, coupled control, encoders with the observer
+# estimator, a task mode, a supervisor (the rig and the slow sync spec are tuned above)
+LINEAR_EXAMPLES = [ROOT / "specs" / f"{name}.yaml" for name in
+                   ("paper4_tracking", "paper4_sync", "paper4_coupled_control", "gantry2", "arm2_circle",
+                    "gantry2_supervised")]
+
+
+@pytest.mark.parametrize("path", LINEAR_EXAMPLES, ids=lambda p: p.stem)
+def test_tune_on_the_examples_at_their_own_slow_pole_verifies_or_names_its_limit(path):
+    """Each example asked for the bandwidth of its own slowest pole (min of C and K): a verified spec whose
+    gains are the rules', or an infeasibility naming its limit."""
+    spec = syncgen.load_spec(path)
+    slowest = min(min(spec.control.C), min(spec.control.law.gain))
+    try:
+        tuned = api.tune(spec, path.read_text(), bandwidth=tune.bandwidth_of(slowest))
+    except tune.Infeasible as exc:
+        assert exc.limit and ("limited by" in exc.message or "fail verify" in exc.message), exc.message
+        return
+    assert tuned.report.passed
+    assert loads(tuned.text).control.C == pytest.approx((slowest,) * spec.n, rel=1e-5)

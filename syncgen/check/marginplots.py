@@ -180,7 +180,7 @@ def _nyquist(spec_name: str, plant: str, loops: list[LoopMargins]):
     return fig
 
 
-def write_margin_plots(spec_name: str, loops: list[LoopMargins], out_dir: Path) -> list[Path]:
+def write_margin_plots(spec_name: str, loops: list[LoopMargins], out_dir: Path, dpi: int = 150) -> list[Path]:
     """Write <spec_name>_{bode,nyquist}_<plant>.png into out_dir (created) for each plant of the loops; return
     their paths, sorted. Raises EnvironmentProblem (exit 3) if a file cannot be written (whole or not at all)."""
     out = Path(out_dir)
@@ -193,7 +193,7 @@ def write_margin_plots(spec_name: str, loops: list[LoopMargins], out_dir: Path) 
         group = [m for m in loops if m.plant == plant]
         for kind, make in (("bode", _bode), ("nyquist", _nyquist)):
             buf = io.BytesIO()
-            make(spec_name, plant, group).savefig(buf, **_SAVE)
+            make(spec_name, plant, group).savefig(buf, **{**_SAVE, "dpi": dpi})
             paths.append(write_file(out / f"{spec_name}_{kind}_{plant}.png", buf.getvalue(),
                                     "the margin plots into"))
     return sorted(paths)

@@ -1,6 +1,7 @@
 """Classical margins of the linearized discrete loop: gain, phase and delay margins, the sensitivity peak
 and the disk margins, per axis (the loop broken at that axis's torque, the others closed) and per sync
-component (broken at that component of the torque in the coupling matrix's coordinates), by python-control.
+component (broken at that component of the torque in the coupling matrix's coordinates; in the task modes of
+the task force), by python-control.
 
 The loop is the certificate's (certify.py): the generated step at rest at the operating point, with every
 observer and the sensors' estimator, around the rigid plant `a s q'' = tau` sampled under a held torque, at
@@ -30,7 +31,8 @@ from ..spec.model import Law, Spec
 from ..synthesis.law import Design
 from .certify import closed_loop_matrix
 
-FREQUENCIES = 4000      # log grid points, from OMEGA_LOW_FACTOR x the slowest closed-loop pole to Nyquist
+RESPONSE_BLOCK = 256    # frequencies per batched solve
+FREQUENCIES = 2000      # log grid points, from OMEGA_LOW_FACTOR x the slowest closed-loop pole to Nyquist
 OMEGA_LOW_FACTOR = 1e-3
 CLOSURE_TOL = 1e-9      # the loop closed again must have the certificate's poles to this backward error
 
@@ -92,15 +94,21 @@ def broken_loop(d: Design, b: np.ndarray, c: np.ndarray, inertia_scale=None):
 
 
 def directions(d: Design) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
-    """(name, where, b, c) of every loop to break: each axis's torque, then (joint-space modes with a
-    coupling matrix) each component of T tau."""
+    """(name, where, b, c) of every loop to break: each axis's torque, then (modes with a coupling matrix)
+    each sync component: of v = T tau, or in the task modes of v = T J^-T tau (the task force F = J^-T tau
+    at the operating point, in T's coordinates)."""
     n = d.spec.n
     out = [(ax.name, f"the torque of {ax.name}", np.eye(n)[k], np.eye(n)[k]) for k, ax in enumerate(d.spec.axes)]
-    if d.T is not None and not d.is_task:
-        T_inv = np.linalg.inv(d.T)
-        for i in range(n):
-            out.append((f"e_s[{i}]", f"component {i} of T tau (row {i} of the coupling matrix)",
-                        T_inv[:, i], d.T[i, :]))
+    if d.T is None:
+        return out
+    M, what = np.array(d.T, dtype=float), "T tau"
+    if d.is_task:
+        q = ca.SX.sym("q", n)
+        J = np.array(ca.Function("J", [q], [ca.jacobian(d.h(q), q)])(np.array(d.operating_point, dtype=float)))
+        M, what = M @ np.linalg.inv(J).T, "T J^-T tau (the task force)"
+    M_inv = np.linalg.inv(M)
+    for i in range(n):
+        out.append((f"e_s[{i}]", f"component {i} of {what}, row {i} of the coupling matrix", M_inv[:, i], M[i, :]))
     return out
 
 
@@ -125,10 +133,32 @@ def closure_error(closed: np.ndarray, certificate: np.ndarray) -> float:
 def _grid(A_closed: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np.ndarray:
     """Log frequency grid from well below the slowest closed-loop pole to the Nyquist frequency."""
     nyquist = math.pi / ts
-    rates = [abs(complex(np.log(z))) / ts for z in np.linalg.eigvals(A_closed) if abs(z) > 0]
+    rates = [abs(np.log(complex(z))) / ts for z in np.linalg.eigvals(A_closed) if abs(z) > 0]
     slowest = min([r for r in rates if r > 0] or [nyquist * 1e-4])
     low = min(slowest * OMEGA_LOW_FACTOR, nyquist * 1e-6)
     return np.logspace(math.log10(low), math.log10(nyquist), frequencies)
+
+
+def response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """C (z I - A)^-1 B + D of a single-input single-output system at each z: batched LU solves, RESPONSE_BLOCK
+    frequencies at a time (python-control's evaluation solves one frequency at a time, 30x slower here)."""
+    n, out = len(A), np.empty(len(z), dtype=complex)
+    for k in range(0, len(z), RESPONSE_BLOCK):
+        zz = z[k:k + RESPONSE_BLOCK]
+        x = np.linalg.solve(zz[:, None, None] * np.eye(n) - A, np.broadcast_to(B.astype(complex), (len(zz), n, 1)))
+        out[k:k + RESPONSE_BLOCK] = (C @ x)[:, 0, 0] + D[0, 0]
+    return out
+
+
+def disk_margins(resp: np.ndarray) -> tuple[float, float]:
+    """(gain dB, phase deg) of the balanced disk margin (skew 0) of a SISO loop from its response:
+    alpha = 1 / max |S - 1/2|, gamma = (1 + alpha/2) / (1 - alpha/2), as python-control's disk_margins
+    computes it for a SISO loop (tests/test_margins.py compares the two)."""
+    alpha = 1.0 / float(np.max(np.abs(1.0 / (1.0 + resp) - 0.5)))
+    if alpha >= 2.0:
+        return math.inf, 90.0
+    gamma = (1.0 + alpha / 2) / (1.0 - alpha / 2)
+    return 20 * math.log10(gamma), math.degrees(math.acos(2.0 / (gamma + 1.0 / gamma)))
 
 
 def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_scale=None,
@@ -137,15 +167,14 @@ def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_sca
 
     ts = d.spec.sample_time
     A, B, C, D = broken_loop(d, b, c, inertia_scale)
-    L = -control.ss(A, B, C, D, dt=ts)
     closed = A + B @ C / (1.0 - D[0, 0])             # u = y
     closure = closure_error(closed, closed_loop_matrix(d, inertia_scale))
     omega = _grid(closed, ts, frequencies)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")        # the grid's last point is the Nyquist frequency itself
-        resp = np.asarray(L(np.exp(1j * omega * ts))).ravel()
+        resp = -response(A, B, C, D, np.exp(1j * omega * ts))
         gms, pms, _, wpcs, wgcs, _ = control.stability_margins(control.frd(resp, omega, dt=ts), returnall=True)
-        _, dgm, dpm = control.disk_margins(L, omega)
+    dgm, dpm = disk_margins(resp)
     gms, wpcs = list(np.atleast_1d(gms)), list(np.atleast_1d(wpcs))
     at_nyquist = resp[-1]
     if at_nyquist.real < 0 and abs(at_nyquist.imag) <= 1e-9 * abs(at_nyquist):

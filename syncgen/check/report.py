@@ -3,8 +3,10 @@
 The page holds the spec (its text and its key facts), every check of one `verify` run (failing
 ones first; the page renders the very `Report` object that `verify --json` would print, so the two
 cannot disagree), the validation simulation's plots (PNG, inline as data: URIs), the robustness
-sweep's checks when one was run, a marked place for the loops' Bode plots (syncgen computes no
-margins yet) and the generated C API (`report_header` reads it back from `<name>.h`).
+sweep's checks when one was run, the loop margins (that run's `margins.*` checks, and the Bode and
+Nyquist plots of every loop broken at the plant input, from `margins(design)` drawn by
+`write_margin_plots`, inline too) and the generated C API (`report_header` reads it back from
+`<name>.h`).
 
 The page needs nothing but a browser: no network, no external file, no JavaScript; its Content
 Security Policy forbids scripts and every source but inline images and styles. Every piece of
@@ -20,6 +22,8 @@ import io
 import json
 import math
 import os
+import struct
+import tempfile
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -30,6 +34,8 @@ from ..spec.model import Spec
 from ..synthesis.law import design
 from ..toolchain.cc import CompileError, find_cc
 from ..version import __version__
+from .marginplots import MS_LIMIT, write_margin_plots
+from .margins import LoopMargins, judged, margins
 from .report_header import parse_header
 from .simulate import simulate, write_file
 from .verify import Report, verify
@@ -148,6 +154,70 @@ def plot_images(spec: Spec, result, dpi: int = REPORT_DPI) -> list[dict]:
     return out
 
 
+_PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_MARGIN_KINDS = {"bode": "Bode plot of the loop transfer L: |L|, the phase of L, and |S| = |1/(1+L)|, "
+                         f"|T| = |L/(1+L)| with the Ms = {MS_LIMIT:g} line",
+                 "nyquist": f"Nyquist plot of L, with the critical point -1 and the Ms = {MS_LIMIT:g} circle around it"}
+_PLANTS = {"nominal": "nominal inertia", "simulated_inertia": "the simulation's inertia (simulation.plant.inertia_scale)"}
+
+
+def png_display_size(png: bytes, dpi: int = REPORT_DPI) -> tuple[int, int]:
+    """The CSS pixel size that shows a PNG at `dpi` (the simulation plots' scale): its pixel size scaled by
+    dpi / the resolution its pHYs chunk records (matplotlib writes it); the pixel size without one."""
+    if png[:8] != _PNG_SIGNATURE or png[12:16] != b"IHDR":
+        raise ValueError("not a PNG")
+    width, height = struct.unpack(">II", png[16:24])
+    at = 8
+    while at + 8 <= len(png):
+        length, kind = struct.unpack(">I4s", png[at:at + 8])
+        if kind == b"pHYs" and length == 9:
+            x_per_m, _, unit = struct.unpack(">IIB", png[at + 8:at + 17])
+            if unit == 1 and x_per_m > 0:         # pixels per metre
+                scale = dpi / (x_per_m * 0.0254)
+                return max(1, round(width * scale)), max(1, round(height * scale))
+            break
+        if kind in (b"IDAT", b"IEND"):            # pHYs comes before the image data
+            break
+        at += 12 + length
+    return width, height
+
+
+def margin_images(spec: Spec, loops: list[LoopMargins], dpi: int = REPORT_DPI) -> list[dict]:
+    """The margins' Bode and Nyquist plots (write_margin_plots, into a temporary folder) as inline PNG data:
+    URIs, per plant in margins()'s order, Bode first; each shown at the simulation plots' scale."""
+    with tempfile.TemporaryDirectory(prefix="syncgen-report-") as tmp:
+        data = {p.name: p.read_bytes() for p in write_margin_plots(spec.name, loops, Path(tmp), dpi=REPORT_DPI)}
+    out = []
+    for plant in dict.fromkeys(m.plant for m in loops):
+        for kind, what in _MARGIN_KINDS.items():
+            png = data[f"{spec.name}_{kind}_{plant}.png"]
+            width, height = png_display_size(png, dpi)
+            out.append({"kind": kind, "plant": plant, "width": width, "height": height,
+                        "title": f"{what}; {_PLANTS.get(plant, plant.replace('_', ' '))}",
+                        "uri": "data:image/png;base64," + base64.b64encode(png).decode("ascii")})
+    return out
+
+
+def _margin_facts(spec: Spec, report: Report) -> dict:
+    """What the margins section says about its loops: their names (from the margins.<loop>.<plant> checks,
+    in verify's order), the plants, the acceptance thresholds and whether the checks judge them."""
+    loops = [c.name[len("margins."):].rsplit(".", 1) for c in report.checks
+             if c.name.startswith("margins.") and c.name.count(".") >= 2]
+    names = list(dict.fromkeys(loop for loop, _ in loops))
+    acc, scale = spec.acceptance, spec.simulation.plant.inertia_scale
+    laws = [f"control.law {spec.control.law.type.value}"] + ([f"sync.law {spec.sync.law.type.value}"] if spec.sync else [])
+    return {"axes": ", ".join(n for n in names if not n.startswith("e_s[")),
+            "sync": ", ".join(n for n in names if n.startswith("e_s[")),
+            "sync_what": ("T J^-T tau", "the task force at the operating point in the coupling matrix's coordinates")
+            if spec.task is not None else ("T tau", "the torque in the coupling matrix's coordinates"),
+            "simulated": "simulated_inertia" in {plant for _, plant in loops},
+            "scale": ", ".join(f"{ax.name} x{s:g}" for ax, s in zip(spec.axes, scale)),
+            "thresholds": (f"Ms <= {acc.sensitivity_peak_max:g}, phase margin >= {acc.phase_margin_min:g} deg, "
+                           f"gain margin >= {acc.gain_margin_min:g} dB (up and down), "
+                           f"delay margin >= {acc.delay_margin_min:g} samples"),
+            "judged": judged(spec), "laws": ", ".join(laws)}
+
+
 def _environment():
     import jinja2
 
@@ -157,24 +227,28 @@ def _environment():
 
 
 def render(spec: Spec, text: str, report: Report, plots: list[dict] | None, header: str | None,
-           sweep: int = 0, note: str = "") -> str:
-    """The page, from one verify `report`, the simulation's `plots` (None: none, `note` says why)
-    and the generated header's text."""
+           sweep: int = 0, note: str = "", margin_plots: list[dict] | None = None, margin_note: str = "") -> str:
+    """The page, from one verify `report`, the simulation's `plots` (None: none, `note` says why), the
+    margins' Bode and Nyquist plots (`margin_images`; None: none, `margin_note` says why) and the
+    generated header's text."""
     rows = _check_rows(report)
     failed = [r for r in rows if not r["passed"]]
     symbols = parse_header(header) if header else []
+    first = len(plots or []) + 1          # the margin figures are numbered after the simulation's
+    numbered = [{**p, "number": first + i} for i, p in enumerate(margin_plots or [])]
     return _environment().get_template(TEMPLATE).render(
         spec=spec, text=text, facts=_facts(spec), axes=_axes(spec), rows=rows, failed=len(failed),
         elapsed=f"{report.elapsed:.1f}", version=__version__, plots=plots, plot_note=note, sweep=sweep,
         robustness=[r for r in rows if r["name"].startswith("robustness.")],
-        margins=[r for r in rows if r["name"].startswith("margins.")],
+        margins=[r for r in rows if r["name"].startswith("margins.")], margin_facts=_margin_facts(spec, report),
+        margin_plots=numbered, margin_note=margin_note or "none were drawn",
         symbols=symbols, header_name=f"{spec.name}.h", description=spec.description)
 
 
 def build(spec: Spec, sweep: int = 0, seed: int | None = None, cc: str | None = None, progress=None,
           dpi: int = REPORT_DPI) -> Page:
-    """Verify `spec` (one run, the page's checks), simulate it for the plots and render the page.
-    Raises EnvironmentProblem without a C compiler."""
+    """Verify `spec` (one run, the page's checks), simulate it for the plots, draw its loops' Bode and
+    Nyquist plots and render the page. Raises EnvironmentProblem without a C compiler."""
     cc = cc or find_cc()
     report = verify(spec, sweep=sweep, cc=cc, seed=seed, progress=progress)
     d = design(spec)
@@ -187,7 +261,9 @@ def build(spec: Spec, sweep: int = 0, seed: int | None = None, cc: str | None = 
             note = f"the validation simulation did not compile: {exc.output[:2000]}"
     else:
         note = "the generated C did not compile (see compile.strict_c99): no simulation"
-    return Page(render(spec, spec_text(spec), report, plots, header, sweep=sweep, note=note), report)
+    margin_plots = margin_images(spec, margins(d), dpi)       # the loops of verify's margins.* checks
+    return Page(render(spec, spec_text(spec), report, plots, header, sweep=sweep, note=note,
+                       margin_plots=margin_plots), report)
 
 
 def write_report(spec: Spec, out: str | Path, sweep: int = 0, seed: int | None = None, cc: str | None = None,

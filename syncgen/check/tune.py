@@ -46,6 +46,7 @@ SCREEN_FREQUENCIES = 800              # the screening's grid (verify uses margin
 RIPPLE_PP_PER_RMS = 3.0               # the ripple budget is peak to peak; the prediction is an RMS
 BISECTIONS = 8                        # steps of the search for the best feasible pole (a factor 2^(1/2^8))
 VERIFY_TRIES = 4                      # screened designs verified in full before tune gives up
+BEST_TRIES, BACKOFF = 3, 0.8          # an infeasible request: poles tried for the best that verifies
 DIFFERENCE_TOL = 1e-9                 # a row of T whose sum is this small (relative) is a difference coordinate
 
 
@@ -152,8 +153,10 @@ def peak_torque(spec: Spec, d: Design, p: float, p_sync: float | None) -> np.nda
         amplitude = np.asarray(ref.value, dtype=float)
         step = offset + amplitude * np.sin(phase) - q0
         extra = a * np.abs(amplitude) * (2 * math.pi * ref.frequency) ** 2
-    if p_sync is None or spec.coupling.mode is Mode.COUPLED_CONTROL:
-        accel = p ** 2 * step if p_sync is None else max(p, p_sync) ** 2 * step
+    if spec.coupling.mode is Mode.COUPLED_CONTROL:      # both loops answer the step: u = f_q + lambda T^-1 f_s
+        accel = (p ** 2 + spec.coupling.lam * (p_sync or p) ** 2) * step
+    elif p_sync is None:
+        accel = p ** 2 * step
     else:
         rates = np.where(_difference_rows(d.T), p_sync, p) ** 2
         accel = np.linalg.solve(d.T, rates * (d.T @ step))
@@ -287,14 +290,11 @@ def best_pole(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None)
     return lo
 
 
-def tune(spec: Spec, text: str, p: float, p_sync: float | None = None, settling: bool = False,
-         verify=None) -> Tuned:
-    """The tuned spec for the pole p (and p_sync for the difference coordinates). `settling`: the request was
-    a settling time (the messages say so). `verify(spec) -> Report`. Raises TuneError, Infeasible."""
-    check_request(spec, p_sync is not None)
-    d0 = design(spec, emit_c=False, check_domain=False)
-    limits: list[str] = []
-    first = None
+def _attempt(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None, settling: bool, verify,
+             tries: int, limits: list[str]) -> tuple[Tuned | None, list | None]:
+    """Verify up to `tries` screened designs at pole p: (the first that passes, None), or (None, the first
+    one's failed checks; None if none screened feasible, `limits` then saying why)."""
+    failed = None
     for k, choice in enumerate(candidates(spec, text, d0, p, p_sync, limits)):
         header = (f"tuned by syncgen tune: {_what(p, settling)} (p = {p:.4g} rad/s"
                   + (f", sync p = {p_sync:.4g} rad/s" if p_sync else "")
@@ -302,22 +302,52 @@ def tune(spec: Spec, text: str, p: float, p_sync: float | None = None, settling:
         tuned = with_values(text, choice.values, header=header)
         report = verify(loads(tuned, spec.source))
         if report.passed:
-            return Tuned(choice, tuned, report, settling_of(min(p, p_sync or p)))
-        first = first or [c for c in report.checks if not c.passed]
-        if k + 1 >= VERIFY_TRIES:
+            return Tuned(choice, tuned, report, settling_of(min(p, p_sync or p))), None
+        failed = failed or [c for c in report.checks if not c.passed]
+        if k + 1 >= tries:
             break
-    if first is not None:
-        raise Infeasible(f"the gains for the requested {_what(p, settling)} pass the screening but fail verify: "
-                         + "; ".join(f"{c.name} ({c.value} {c.threshold})" for c in first[:4])
-                         + (f" and {len(first) - 4} more" if len(first) > 4 else "")
-                         + f" (the first of {min(k + 1, VERIFY_TRIES)} screened designs tried)",
-                         first[0].path or first[0].name, None)
-    best = best_pole(spec, text, d0, p, p_sync)
-    limit = binding(limits)
-    raise Infeasible(f"no gains meet the requested {_what(p, settling)}: limited by {limit}; "
-                     + ("nothing feasible was found below it" if best is None else
-                        f"the best the screening finds is {_what(best, settling)} (verify judges it: ask for it)"),
-                     limit, best)
+    return None, failed
+
+
+def best_verified(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None, settling: bool,
+                  verify) -> float | None:
+    """The best pole below p whose tuned spec verifies: the best that screens feasible, then BACKOFF times
+    less while verify refuses it, BEST_TRIES times at most (None if none does)."""
+    x = best_pole(spec, text, d0, p, p_sync)
+    for _ in range(BEST_TRIES):
+        if x is None:
+            return None
+        x_sync = None if p_sync is None else p_sync * x / p
+        if _attempt(spec, text, d0, x, x_sync, settling, verify, 2, [])[0] is not None:
+            return x
+        x *= BACKOFF
+    return None
+
+
+def tune(spec: Spec, text: str, p: float, p_sync: float | None = None, settling: bool = False,
+         verify=None) -> Tuned:
+    """The tuned spec for the pole p (and p_sync for the difference coordinates). `settling`: the request was
+    a settling time (the messages say so). `verify(spec) -> Report`. Raises TuneError, Infeasible: its
+    `best` is the largest pole below p found whose tuned spec verifies (None: none found)."""
+    check_request(spec, p_sync is not None)
+    d0 = design(spec, emit_c=False, check_domain=False)
+    limits: list[str] = []
+    tuned, failed = _attempt(spec, text, d0, p, p_sync, settling, verify, VERIFY_TRIES, limits)
+    if tuned is not None:
+        return tuned
+    if failed is not None:
+        what = (f"the gains for the requested {_what(p, settling)} pass the screening but fail verify: "
+                + "; ".join(f"{c.name} ({c.value} {c.threshold})" for c in failed[:4])
+                + (f" and {len(failed) - 4} more" if len(failed) > 4 else ""))
+        limit = failed[0].path or failed[0].name
+    else:
+        limit = binding(limits)
+        what = f"no gains meet the requested {_what(p, settling)}: limited by {limit}"
+    slower = limit.startswith("acceptance.settling_time")      # a faster request is the way out, not a slower
+    best = None if slower else best_verified(spec, text, d0, p, p_sync, settling, verify)
+    tail = "" if slower else ("; nothing below it verifies either" if best is None else
+                              f"; the best feasible found is {_what(best, settling)} (verified)")
+    raise Infeasible(what + tail, limit, best)
 
 
 def summary(t: Tuned) -> str:
@@ -332,6 +362,9 @@ def summary(t: Tuned) -> str:
                  f"GM +{min(m.gain_margin for m in loops):.3g} / -{min(m.lower_gain_margin for m in loops):.3g} dB, "
                  f"delay {min(m.delay_margin_samples for m in loops):.3g} samples, "
                  f"Ms {max(m.sensitivity_peak for m in loops):.3g}")
+    if c.ripple is not None:
+        lines.append("  predicted quantization ripple (RMS): " + ", ".join(
+            f"{ax.name} {r:.3g} {ax.effort_unit}" for ax, r in zip(spec.axes, c.ripple)))
     room = [(f"margins: {c.worst[0]}", c.worst[1])]
     for ax, need in zip(spec.axes, c.torque):
         if ax.torque_limit is not None and np.isfinite(need):

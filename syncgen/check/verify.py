@@ -24,6 +24,7 @@ from ..toolchain.cc import CompileError, find_cc
 from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
 from . import margins as _margins
+from .chatter import chatter_checks
 from .margincheck import margin_checks
 from .noisecheck import noise_checks
 from . import supervision
@@ -240,6 +241,7 @@ def _simulated(d: Design, result) -> list[Check]:
                              "(acceptance.saturation_max sets the limit)"))
     if spec.sensors is not None:
         out += noise_checks(d, result)
+    out += chatter_checks(d, result)
     out += supervision.checks(spec, result.summary)
     halted = supervision.stopped(spec, result.summary)
     for key, figure in (("settling_time_max", "settling_time"), ("steady_state_error_max", "steady_state_error"),

@@ -31,7 +31,11 @@ def law_text(spec: Spec, is_task: bool) -> str:
              "h = [" + "; ".join(spec.task.h) + "] with " + ", ".join(f"{k} = {v:g}" for k, v in spec.task.constants))
         error += f"; {h}; tau_con = A_n G(q)^-1 (f_z - G dJ/dt dq)"
     law = spec.control.law
-    psi = {Law.LINEAR: "K sigma", Law.SLIDING: "U sat(sigma / phi)" if law.boundary_layer else "U sign(sigma)",
+    sliding = "U sat(sigma / phi)" if law.boundary_layer else "U sign(sigma)"
+    if law.discretization == "implicit":
+        sliding = ("U sat(sigma / (phi + beta U))" if law.boundary_layer else "U sat(sigma / (beta U))") + \
+            " (implicit: beta = Ts (1 + C Ts / 2), fhat = -Ts C de_z / beta + rhat)"
+    psi = {Law.LINEAR: "K sigma", Law.SLIDING: sliding,
            Law.FINITE_TIME: "K |sigma|^rho sign(sigma)" + (", linear inside phi" if law.boundary_layer else "")}
     dob = "with a disturbance observer per axis" if spec.dob_gain else "without disturbance observer"
     return comment_text(f"{error}; sigma = C e_z + de_z; Psi = {psi[law.type]}; {dob}.")

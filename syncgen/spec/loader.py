@@ -24,6 +24,7 @@ from ..errors import SpecError
 from .model import (MATRIX_MODES, NAMED_MATRICES, TASK_MODES, Acceptance, Axis,  # noqa: F401
                     ConvergenceLaw, Coupling, Event, Law, Loop, Mode, Plant, Reference, Sensors, Simulation, Spec,
                     StepDisturbance, Task, Uncertainty)   # the model, re-exported: syncgen.spec.Mode etc. keep working
+from .model import ImplicitLaw
 from .matrix import named_matrix, read_matrix
 from .names import reserved_name
 from .reader import IDENT, Ctx, Map, choice, describe, identifier, number, prefix_hint, short, vector
@@ -258,9 +259,9 @@ def _read_law(ctx: Ctx, value, path: str, n: int) -> ConvergenceLaw:
     if not isinstance(value, dict):
         raise ctx.error(path, f"must be a mapping such as {{type: linear, K: 6.5}}, got {describe(value)}")
     kind = Law(choice(ctx, value.get("type"), f"{path}.type", [x.value for x in Law]))
-    keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer"),
-            Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer")}[kind]
-    m = Map(ctx, value, path, keys, null_ok=("K", "U", "rho", "boundary_layer"))
+    keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer", "discretization"),
+            Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer", "discretization")}[kind]
+    m = Map(ctx, value, path, keys, null_ok=("K", "U", "rho", "boundary_layer", "discretization"))
     gain_key = "U" if kind is Law.SLIDING else "K"
     gain = vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0, param=True)
     rho = None
@@ -269,7 +270,21 @@ def _read_law(ctx: Ctx, value, path: str, n: int) -> ConvergenceLaw:
     layer = None
     if m.get("boundary_layer") is not None:
         layer = vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0, param=True)
+    if _read_discretization(ctx, m, f"{path}.discretization", kind) == "implicit":
+        return ImplicitLaw(kind, gain, rho, layer)
     return ConvergenceLaw(kind, gain, rho, layer)
+
+
+def _read_discretization(ctx: Ctx, m: Map, path: str, kind: Law) -> str:
+    """`explicit` (the default) or `implicit`; the implicit finite-time law is not implemented
+    (docs/derivation.md, "Implicit sliding mode")."""
+    value = choice(ctx, m.get("discretization", "explicit"), path, ("explicit", "implicit"))
+    if value == "implicit" and kind is Law.FINITE_TIME:
+        raise ctx.error(path, "implicit is implemented for the sliding law only: the implicit finite-time law "
+                              "solves s + beta K |s|^rho sign(s) = sigma for s at every step, in closed form "
+                              "only for rho = 1/2; use type: sliding with discretization: implicit, or "
+                              "discretization: explicit")
+    return value
 
 
 def _percent_hint(rho: float) -> str | None:

@@ -68,6 +68,15 @@ class ConvergenceLaw:
     gain: tuple[float, ...]        # K (linear, finite_time) or U (sliding), per component
     rho: float | None              # finite_time exponent, 0 < rho < 1
     boundary_layer: tuple[float, ...] | None   # phi per component; None: none
+    discretization = "explicit"    # not a field (an explicit law's meaning is unchanged): see ImplicitLaw
+
+
+@dataclass(frozen=True)
+class ImplicitLaw(ConvergenceLaw):
+    """A sliding law with `discretization: implicit` (docs/derivation.md, "Implicit sliding mode"). A
+    subclass, not a field of ConvergenceLaw, because the build's identity hashes every field of the spec
+    (emit/identity.py): an explicit law, every spec written before the key, keeps its meaning and bytes."""
+    discretization: str = "implicit"
 
 
 @dataclass(frozen=True)

@@ -31,11 +31,16 @@ LAW = {
         {"properties": {"type": {"const": "linear"}, "K": _per_axis(POSITIVE, "K, 1/s")},
          "required": ["K"], "additionalProperties": False},
         {"properties": {"type": {"const": "sliding"}, "U": _per_axis(POSITIVE, "U, rad/s^2"),
-                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s")},
+                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s"),
+                        "discretization": {"enum": ["explicit", "implicit"], "default": "explicit",
+                                           "description": "implicit: Psi in U sgn(sigma[k+1]), no numerical "
+                                                          "chattering"}},
          "required": ["U"], "additionalProperties": False},
         {"properties": {"type": {"const": "finite_time"}, "K": _per_axis(POSITIVE, "K"),
                         "rho": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},
-                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s")},
+                        "boundary_layer": _per_axis(POSITIVE, "phi, rad/s"),
+                        "discretization": {"enum": ["explicit"], "default": "explicit",
+                                           "description": "the implicit finite-time law is not implemented"}},
          "required": ["K", "rho"], "additionalProperties": False},
     ],
 }

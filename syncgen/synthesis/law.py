@@ -14,6 +14,8 @@ The step is derived in docs/derivation.md. In short, per sample k:
 Observers are discretized with the injection gain g = (1 - exp(-l Ts)) / Ts in place of l: the
 estimate then obeys exactly  that[k+1] = e^(-l Ts) that[k] + (1 - e^(-l Ts)) d  for a double
 integrator under a held torque (derivation in docs/derivation.md), for every l > 0.
+With `discretization: implicit` (sliding law) fhat and the observer update are psi.ImplicitLoop's, and Psi
+solves the one-step prediction of sigma (docs/derivation.md, "Implicit sliding mode").
 Until a state has `started` (its first step after init or re-enable) its estimate is taken as zero
 and its observer state set to match: a bumpless start.
 
@@ -32,8 +34,8 @@ import numpy as np
 
 from ..emit.ctext import ConstantRangeError
 from ..errors import SpecError
-from ..spec.model import Law, Loop, Mode, Spec, TASK_MODES
-from . import cemit, estimator, structure, supervisor, taskspace
+from ..spec.model import Loop, Mode, Spec, TASK_MODES
+from . import cemit, estimator, psi, structure, supervisor, taskspace
 from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
 
 __all__ = ["COND_HARD", "COND_WARN", "Design", "Regularity", "StateBlock", "design", "injection_gain",
@@ -89,24 +91,6 @@ def injection_gain(l: float, ts: float) -> float:
     return -math.expm1(-l * ts) / ts
 
 
-def _psi(law, sigma: ca.SX, k: int) -> ca.SX:
-    """The convergence law, component k: linear K s, sliding U sat(s/phi), finite-time K|s|^rho sign(s)."""
-    gain = law.gain[k]
-    phi = law.boundary_layer[k] if law.boundary_layer else None
-    s = sigma[k]
-    if law.type is Law.LINEAR:
-        return gain * s
-    if law.type is Law.SLIDING:
-        if phi is None:
-            return gain * ca.sign(s)
-        return gain * ca.fmin(ca.fmax(s / phi, -1.0), 1.0)
-    # finite time: K |s|^rho sign(s); inside the boundary layer the line through (phi, K phi^rho)
-    outer = gain * ca.fabs(s) ** law.rho * ca.sign(s)
-    if phi is None:
-        return outer
-    return ca.if_else(ca.fabs(s) < phi, gain * phi ** (law.rho - 1.0) * s, outer)
-
-
 class _LoopSX:
     """One generalized-error loop: sigma, the equivalent-control estimate and the law's output."""
 
@@ -119,13 +103,20 @@ class _LoopSX:
             self.sigma = structure.apply(M, loop.C[0] * e + de)
         else:
             self.sigma = ca.diag(ca.DM(loop.C)) @ structure.apply(M, e) + structure.apply(M, de)
+        self.implicit = None
+        if loop.law.discretization == psi.IMPLICIT:        # fhat = the known part + the observed residual
+            self.implicit = psi.ImplicitLoop(loop, self.g, self.sigma, structure.apply(M, de), xi, started, ts)
+            self.fhat, self.xi, self.f = self.implicit.fhat, self.implicit.xi, self.implicit.f
+            return
         g_sigma = ca.DM(self.g) * self.sigma
         self.fhat = ca.vertcat(*[ca.if_else(started[k], xi[k] - g_sigma[k], 0) for k in range(n)])
         self.xi = self.fhat + g_sigma
-        self.f = self.fhat - ca.vertcat(*[_psi(loop.law, self.sigma, k) for k in range(n)])
+        self.f = self.fhat - ca.vertcat(*[psi.explicit(loop.law, self.sigma, k) for k in range(n)])
 
     def next_state(self, f_applied):
         """Observer update, fed the f actually applied."""
+        if self.implicit is not None:
+            return self.implicit.next_state(f_applied)
         g = ca.DM(self.g)
         return self.xi + self.ts * g * (f_applied - self.xi + g * self.sigma)
 
@@ -343,6 +334,7 @@ def _kernel(spec: Spec, law: ca.Function, out_names: list[str], in_names: list[s
 def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design:
     """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
     task = spec.coupling.mode in TASK_MODES
+    psi.check_implicit(spec)
     mode = _CONFIGURATION_MODE.get(spec.coupling.mode, spec.coupling.mode)
     a = np.array([ax.inertia for ax in spec.axes])
     mats = coupling_matrices(spec, mode)
