@@ -83,8 +83,9 @@ def test_integer_types_fit_a_32_bit_mcu(float_builds):
 
 
 def test_the_error_q_minus_ref_is_formed_first_and_q_enters_nowhere_else():
-    """The documented numerical choice: q is used only in q[i] - ref[i], and the law starts with it.
-    (Configuration-space modes: in the task modes q enters h(q), and the error is h(q) - ref.)"""
+    """The documented numerical choice: q is used only in q[i] - ref[i], and that difference is the first
+    thing the law does with q (the implicit sliding law forms dq - dref before it: velocities are no
+    Sterbenz case). (Configuration-space modes: in the task modes q enters h(q), and the error is h(q) - ref.)"""
     for spec_path in SPECS:
         spec = syncgen.load_spec(spec_path)
         if spec.task is not None:
@@ -93,8 +94,8 @@ def test_the_error_q_minus_ref_is_formed_first_and_q_enters_nowhere_else():
         text = (ROOT / "generated" / name / f"{name}.c").read_text()
         body = text[text.index(f"static void {name}__law("):]
         body = body[body.index("{"):body.index("\n}\n")]
-        first = next(line for line in body.splitlines() if "=" in line)
-        assert re.search(r"= q\[0\] - ref\[0\];$", first), f"{name}: the law starts with {first.strip()}"
+        first = next(line for line in body.splitlines() if "=" in line and re.search(r"(?<![\w])q\[", line))
+        assert re.search(r"= q\[0\] - ref\[0\];$", first), f"{name}: q first enters the law in {first.strip()}"
         uses = re.findall(r"(?<![\w])q\[(\d+)\][^;]*", body)
         assert uses and all(re.search(rf"(?<!\w)q\[{k}\] - ref\[{k}\];", body) for k in uses)
         assert len(re.findall(r"(?<![\w])q\[\d+\]", body)) == len(re.findall(r"(?<![\w])q\[(\d+)\] - ref\[\1\]", body))
