@@ -106,6 +106,12 @@ def test_sync_bandwidth_sets_the_difference_coordinates_and_the_tracking_spec_ge
     assert s.control.C == pytest.approx((p, ps, ps, ps), rel=1e-5)
     assert s.control.law.gain == pytest.approx((p, ps, ps, ps), rel=1e-5)
     assert "verify: all" in r.stdout and f"wrote {out}" in r.stdout
+    # each axis mixes the slow common mode and the fast differences: its predicted settling time (the
+    # coordinates' double poles through T^-1) is the simulated one, and later than the common pole's 5.83 / p
+    predicted = tune.axis_settling(s, syncgen.design(s, emit_c=False), p, ps)
+    simulated = [a.settling_time for a in api.simulate(s).metrics.axes]
+    assert simulated == pytest.approx(list(predicted), rel=0.02)
+    assert predicted.max() > tune.settling_of(p) * 1.1
 
 
 def _random_spec(rng: random.Random) -> str:

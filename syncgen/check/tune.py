@@ -31,13 +31,14 @@ import numpy as np
 
 from ..errors import SyncgenError
 from ..spec.loader import loads
-from ..spec.model import Law, Mode, Spec
+from ..spec.model import SETTLING_BAND, Law, Mode, Spec
 from ..spec.rewrite import with_values
 from ..synthesis.law import Design, design
 from . import certify, margins, noise
 from .margincheck import shortfalls
 from .verify import static_checks
 
+SETTLING_POINTS = 200001             # the grid axis_settling searches the band's last exit on
 SETTLING_FACTOR = 5.8339             # (1 + x) e^-x = 0.02 at x = 5.8339: the double pole's 2% settling time x / p
 BANDWIDTH_FACTOR = math.sqrt(math.sqrt(2.0) - 1.0)   # |p^2 / (j w + p)^2| = 1/sqrt 2 at w = 0.6436 p
 RATIOS_L = (300.0, 100.0, 30.0, 10.0, 3.0)        # equivalent-control observer / p, strongest first
@@ -163,6 +164,32 @@ def peak_torque(spec: Spec, d: Design, p: float, p_sync: float | None) -> np.nda
     return a * np.abs(accel) + extra + np.abs(np.asarray(sim.plant.load, dtype=float))
 
 
+def axis_settling(spec: Spec, d: Design, p: float, p_sync: float | None) -> np.ndarray | None:
+    """Each axis's predicted 2% settling time for the spec's step (None: a sine reference or a task mode).
+    Every coordinate i of T e decays as (1 + p_i t) e^(-p_i t), so e_k(t) = sum_i (T^-1)_ki (T e(0))_i
+    s(p_i t); an axis that mixes a slow and a fast coordinate leaves its band later than either pole's
+    5.8339 / p_i when the slow one's share of e_k(0) is large. Found on a grid of SETTLING_POINTS to 40 / p."""
+    sim = spec.simulation
+    if d.is_task or sim.reference.type != "constant":
+        return None
+    n = spec.n
+    e0 = np.asarray(sim.initial_position or [0.0] * n, dtype=float) - np.asarray(sim.reference.value, dtype=float)
+    if p_sync is None or spec.coupling.mode is Mode.COUPLED_CONTROL or d.T is None:
+        T, rates = np.eye(n), np.full(n, p)
+    else:
+        T, rates = np.asarray(d.T, dtype=float), np.where(_difference_rows(d.T), p_sync, p)
+    t = np.linspace(0.0, 40.0 / rates.min(), SETTLING_POINTS)
+    x = rates[None, :] * t[:, None]
+    shape = (1.0 + x) * np.exp(-x)                                   # (m, n): each coordinate's decay
+    e = (shape * (T @ e0)[None, :]) @ np.linalg.inv(T).T             # (m, n): each axis's error
+    out = np.zeros(n)
+    for k in range(n):
+        if e0[k] != 0:
+            outside = np.nonzero(np.abs(e[:, k]) > SETTLING_BAND * abs(e0[k]))[0]
+            out[k] = t[outside[-1] + 1] if len(outside) and outside[-1] + 1 < len(t) else 0.0
+    return out
+
+
 def _margin_slack(d: Design) -> tuple[bool, tuple[str, float], str]:
     """(every axis loop meets the thresholds at the nominal and the simulated inertia, the figure nearest its
     threshold, what falls short)."""
@@ -187,11 +214,13 @@ def _margin_slack(d: Design) -> tuple[bool, tuple[str, float], str]:
 def candidates(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None, limits: list[str]):
     """Every feasible ratio pair at pole p, as a Choice, in the order of preference; what ruled out the
     others is appended to `limits`."""
-    slowest, most = settling_of(min(p, p_sync or p)), spec.acceptance.settling_time_max
+    most = spec.acceptance.settling_time_max
+    each = axis_settling(spec, d0, p, p_sync)
+    slowest = float(each.max()) if each is not None else settling_of(min(p, p_sync or p))
     if most is not None and slowest > most:
-        limits.append(f"acceptance.settling_time_max: the double pole at {min(p, p_sync or p):.4g} rad/s settles in "
-                      f"{slowest:.4g} s, the spec allows {most:g} s: ask for a bandwidth of at least "
-                      f"{bandwidth_of(SETTLING_FACTOR / most):.4g} Hz")
+        limits.append(f"acceptance.settling_time_max: the loops at {p:.4g}"
+                      + (f" and {p_sync:.4g}" if p_sync else "") + f" rad/s settle the slowest axis in "
+                      f"{slowest:.4g} s, the spec allows {most:g} s: ask for a faster bandwidth")
         return
     torque_need = peak_torque(spec, d0, p, p_sync)      # the gains do not change it: once, before them
     over = [(ax.name, t, ax.torque_limit) for ax, t in zip(spec.axes, torque_need)
@@ -252,7 +281,7 @@ class Tuned:
     choice: Choice
     text: str                     # the tuned spec
     report: object                # verify's Report of it
-    settling_time: float          # s, predicted (the slowest coordinate's double pole)
+    settling_time: float          # s, predicted: the slowest axis's (axis_settling), or the slowest pole's
 
 
 def _what(p: float, settling: bool) -> str:
@@ -302,7 +331,9 @@ def _attempt(spec: Spec, text: str, d0: Design, p: float, p_sync: float | None, 
         tuned = with_values(text, choice.values, header=header)
         report = verify(loads(tuned, spec.source))
         if report.passed:
-            return Tuned(choice, tuned, report, settling_of(min(p, p_sync or p))), None
+            each = axis_settling(choice.spec, choice.design, p, p_sync)
+            return Tuned(choice, tuned, report, settling_of(min(p, p_sync or p)) if each is None
+                         else float(each.max())), None
         failed = failed or [c for c in report.checks if not c.passed]
         if k + 1 >= tries:
             break
@@ -355,7 +386,8 @@ def summary(t: Tuned) -> str:
     c, spec = t.choice, t.choice.spec
     lines = [f"tuned {spec.name}: C = K = {c.p:.4g} rad/s" + (f", sync {c.p_sync:.4g} rad/s" if c.p_sync else "")
              + f"; equivalent-control observer {c.ratio_l:g} x, disturbance estimator {c.ratio_e:g} x",
-             f"  predicted settling time {settling_of(c.p):.4g} s, bandwidth {bandwidth_of(c.p):.4g} Hz"]
+             f"  predicted settling time {t.settling_time:.4g} s (the slowest axis), bandwidth "
+             f"{bandwidth_of(c.p):.4g} Hz"]
     loops = margins.margins(c.design)
     worst = min(loops, key=lambda m: m.phase_margin)
     lines.append(f"  margins (worst of {len(loops)} loops): PM {worst.phase_margin:.3g} deg, "
