@@ -29,19 +29,22 @@ def figures_text(m: LoopMargins) -> str:
             f"disk margins {m.disk_gain_margin:.3g} dB / {m.disk_phase_margin:.3g} deg")
 
 
+def headroom(m: LoopMargins, acc) -> list[tuple[str, str, float, str]]:
+    """(acceptance key, figure, figure / threshold (>= 1: met), the shortfall in words) of the four thresholds."""
+    gm = min(m.gain_margin, m.lower_gain_margin)
+    return [("sensitivity_peak_max", "Ms", acc.sensitivity_peak_max / m.sensitivity_peak,
+             f"Ms {m.sensitivity_peak:.3g} > {acc.sensitivity_peak_max:g}"),
+            ("phase_margin_min", "phase margin", m.phase_margin / acc.phase_margin_min,
+             f"phase margin {m.phase_margin:.3g} deg < {acc.phase_margin_min:g}"),
+            ("gain_margin_min", "gain margin", gm / acc.gain_margin_min,
+             f"gain margin {gm:.3g} dB < {acc.gain_margin_min:g}"),
+            ("delay_margin_min", "delay margin", m.delay_margin_samples / acc.delay_margin_min,
+             f"delay margin {m.delay_margin_samples:.3g} samples < {acc.delay_margin_min:g}")]
+
+
 def shortfalls(m: LoopMargins, acc) -> list[tuple[str, str]]:
-    """(acceptance key, what falls short) for each threshold the loop misses."""
-    out = []
-    if not m.sensitivity_peak <= acc.sensitivity_peak_max:
-        out.append(("sensitivity_peak_max", f"Ms {m.sensitivity_peak:.3g} > {acc.sensitivity_peak_max:g}"))
-    if not m.phase_margin >= acc.phase_margin_min:
-        out.append(("phase_margin_min", f"phase margin {m.phase_margin:.3g} deg < {acc.phase_margin_min:g}"))
-    worst_gm = min(m.gain_margin, m.lower_gain_margin)
-    if not worst_gm >= acc.gain_margin_min:
-        out.append(("gain_margin_min", f"gain margin {worst_gm:.3g} dB < {acc.gain_margin_min:g}"))
-    if not m.delay_margin_samples >= acc.delay_margin_min:
-        out.append(("delay_margin_min", f"delay margin {m.delay_margin_samples:.3g} samples < {acc.delay_margin_min:g}"))
-    return out
+    """(acceptance key, what falls short) for each threshold the loop misses (a NaN figure misses)."""
+    return [(key, text) for key, _, ratio, text in headroom(m, acc) if not ratio >= 1.0]
 
 
 def margin_checks(d: Design, loops: list[LoopMargins] | None = None) -> list[Check]:

@@ -201,10 +201,14 @@ def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_sca
                        delay, float(S[i]), float(omega[i]), float(dgm), float(dpm), closure, omega, resp)
 
 
+def plants(spec: Spec) -> list[tuple[str, tuple[float, ...] | None]]:
+    """(label, inertia scale) of the plants the certificate and the margins analyse: the nominal one, and the
+    simulation's inertia when it differs."""
+    scale = spec.simulation.plant.inertia_scale
+    return [("nominal", None)] + ([("simulated_inertia", scale)] if any(v != 1.0 for v in scale) else [])
+
+
 def margins(d: Design) -> list[LoopMargins]:
     """Every loop's margins, at the nominal plant and (when the simulation scales the inertia) the simulated."""
-    plants = [("nominal", None)]
-    if any(s != 1.0 for s in d.spec.simulation.plant.inertia_scale):
-        plants.append(("simulated_inertia", d.spec.simulation.plant.inertia_scale))
     return [loop_margins(d, name, where, b, c, plant, scale)
-            for plant, scale in plants for name, where, b, c in directions(d)]
+            for plant, scale in plants(d.spec) for name, where, b, c in directions(d)]

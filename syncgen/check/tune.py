@@ -35,7 +35,7 @@ from ..spec.model import Law, Mode, Spec
 from ..spec.rewrite import with_values
 from ..synthesis.law import Design, design
 from . import certify, margins, noise
-from .margincheck import shortfalls
+from .margincheck import headroom, shortfalls
 from .tunerules import (BANDWIDTH_FACTOR, SETTLING_FACTOR, axis_settling, bandwidth_of, difference_rows,
                         gain_values, peak_torque, pole, settling_of)
 
@@ -102,19 +102,15 @@ def _margin_slack(d: Design) -> tuple[bool, tuple[str, float], str]:
     threshold, what falls short)."""
     acc = d.spec.acceptance
     worst, short = ("", math.inf), ""
-    plants = [("nominal", None)]
-    if any(v != 1.0 for v in d.spec.simulation.plant.inertia_scale):
-        plants.append(("simulated_inertia", d.spec.simulation.plant.inertia_scale))
-    for (name, where, b, c), (plant, scale) in itertools.product(margins.directions(d)[:d.spec.n], plants):
+    for (name, where, b, c), (plant, scale) in itertools.product(margins.directions(d)[:d.spec.n],
+                                                                 margins.plants(d.spec)):
         m = margins.loop_margins(d, name, where, b, c, plant, scale, frequencies=SCREEN_FREQUENCIES)
-        for what, ratio in ((f"{name} Ms", acc.sensitivity_peak_max / m.sensitivity_peak),
-                            (f"{name} phase margin", m.phase_margin / acc.phase_margin_min),
-                            (f"{name} gain margin", min(m.gain_margin, m.lower_gain_margin) / acc.gain_margin_min),
-                            (f"{name} delay margin", m.delay_margin_samples / acc.delay_margin_min)):
+        for _, figure, ratio, _ in headroom(m, acc):
             if ratio < worst[1]:
-                worst = (what, ratio)
-        if not short and shortfalls(m, acc):
-            short = f"{name} ({plant.replace('_', ' ')}): " + "; ".join(s for _, s in shortfalls(m, acc))
+                worst = (f"{name} {figure}", ratio)
+        missed = shortfalls(m, acc)
+        if not short and missed:
+            short = f"{name} ({plant.replace('_', ' ')}): " + "; ".join(s for _, s in missed)
     return not short, worst, short
 
 

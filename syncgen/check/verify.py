@@ -106,10 +106,7 @@ def _certificate(d: Design) -> list[Check]:
         "not covered: the reaching phase; ")
     scope += "not covered: saturation, friction, coupling springs"
     out = []
-    plants = [("nominal", None)]
-    if any(s != 1.0 for s in spec.simulation.plant.inertia_scale):
-        plants.append(("simulated_inertia", spec.simulation.plant.inertia_scale))
-    for label, scale in plants:
+    for label, scale in _margins.plants(spec):
         c = certify.certify(d, scale)
         bad = c.unstable + c.neutral
         if bad:
