@@ -38,16 +38,18 @@ def with_law(spec, law):
 
 def exact_run(d, ref, steps, load_torque=None):
     """The step driving the exact sampled double integrator of the nominal inertia (no friction, constant
-    reference), from rest at q = 0: sigma = C G e + G de before each step, the torques and the velocities."""
+    reference), from rest at q = 0: sigma = C G e + G de before each step, the torques and the velocities.
+    `load_torque`: a constant per axis, or a function of the time at the sample's start (held over it)."""
     spec = d.spec
     n, ts = spec.n, spec.sample_time
     a = np.array([ax.inertia for ax in spec.axes])
     C = np.array(spec.control.C)
-    dist = np.zeros(n) if load_torque is None else np.asarray(load_torque, dtype=float)
+    const = np.zeros(n) if load_torque is None or callable(load_torque) else np.asarray(load_torque, dtype=float)
     x, started, en = np.zeros(d.n_states), np.zeros(d.n_states), np.ones(n)
     q, w = np.zeros(n), np.zeros(n)
     sigmas, taus, ws = [], [], []
-    for _ in range(steps):
+    for k in range(steps):
+        dist = load_torque(k * ts) if callable(load_torque) else const
         sigmas.append(C * (d.G @ (q - ref)) + d.G @ w)
         ws.append(w)
         tau, x = (np.array(v).ravel() for v in d.step(x, started, en, q, w, ref, np.zeros(n)))
@@ -93,6 +95,47 @@ def test_under_a_constant_load_sigma_and_the_torque_converge_to_the_equivalent_c
     a = np.array([ax.inertia for ax in spec.axes])
     surface = a * (d.G_inv @ (-ts * C / beta(C, ts) * (d.G @ ws[-1])))
     np.testing.assert_allclose(taus[-1], load_torque + surface, rtol=1e-9, atol=1e-12)
+
+
+def _sine_load(t):
+    """A smoothly changing load on every axis of the rig, N m."""
+    return np.array([0.02, -0.015, 0.01, 0.025]) * np.sin(2 * np.pi * 20.0 * t + np.array([0.0, 1.0, 2.0, 3.0]))
+
+
+def _band(spec, compensation, divisor, duration=0.06):
+    """max |sigma| over the last third of `duration` under _sine_load, the rig at Ts / divisor."""
+    law = spec.control.law
+    s = with_law(spec, ImplicitLaw(law.type, law.gain, None, None, compensation=compensation))
+    s = dataclasses.replace(s, sample_time=spec.sample_time / divisor)
+    d = syncgen.design(s, emit_c=False)
+    steps = int(round(duration / s.sample_time))
+    sig, _, _ = exact_run(d, np.array([1.0, 2.0, 3.0, 4.0]) * 1e-3, steps, _sine_load)
+    return np.max(np.abs(sig[2 * steps // 3:]), axis=0)
+
+
+def test_one_sample_compensation_makes_the_band_order_ts_squared():
+    """A load changing smoothly (20 Hz sines), the exact sampled plant: with `compensation: one_sample` rhat is
+    last sample's residual, sigma[k+1] = beta (r[k-1] - r[k]) ~ Ts^2 r', so the band shrinks about 100x when Ts
+    shrinks 10x; with the observer (fixed L) rhat lags r by r'/L and the band shrinks only about 10x."""
+    spec = load(IMPLICIT)
+    one = {div: _band(spec, "one_sample", div) for div in (1, 10)}
+    obs = {div: _band(spec, "observer", div) for div in (1, 10)}
+    np.testing.assert_array_less(70.0, one[1] / one[10])
+    np.testing.assert_array_less(one[1] / one[10], 130.0)
+    np.testing.assert_array_less(7.0, obs[1] / obs[10])
+    np.testing.assert_array_less(obs[1] / obs[10], 13.0)
+    np.testing.assert_array_less(one[1], obs[1])
+
+
+def test_one_sample_compensation_is_refused_without_the_implicit_law():
+    text = BAD.replace("discretization: implicit}", "compensation: one_sample}")
+    with pytest.raises(syncgen.SpecError) as err:
+        syncgen.loads_spec(text, source="bad.yaml")
+    assert err.value.path == "control.law.compensation" and "discretization: implicit" in err.value.message
+    bad = BAD.replace("discretization: implicit}", "discretization: implicit, compensation: one_step}")
+    with pytest.raises(syncgen.SpecError) as err:
+        syncgen.loads_spec(bad, source="bad.yaml")
+    assert err.value.path == "control.law.compensation" and "must be one of" in err.value.message
 
 
 def _explicit_step(spec, d, x, started, q, dq, ref, dref):

@@ -34,7 +34,8 @@ def law_text(spec: Spec, is_task: bool) -> str:
     sliding = "U sat(sigma / phi)" if law.boundary_layer else "U sign(sigma)"
     if law.discretization == "implicit":
         sliding = ("U sat(sigma / (phi + beta U))" if law.boundary_layer else "U sat(sigma / (beta U))") + \
-            " (implicit: beta = Ts (1 + C Ts / 2), fhat = -Ts C de_z / beta + rhat)"
+            " (implicit: beta = Ts (1 + C Ts / 2), fhat = -Ts C de_z / beta + rhat" + \
+            (", rhat the last sample's residual)" if law.compensation == "one_sample" else ")")
     psi = {Law.LINEAR: "K sigma", Law.SLIDING: sliding,
            Law.FINITE_TIME: "K |sigma|^rho sign(sigma)" + (", linear inside phi" if law.boundary_layer else "")}
     dob = "with a disturbance observer per axis" if spec.dob_gain else "without disturbance observer"

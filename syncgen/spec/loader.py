@@ -259,9 +259,9 @@ def _read_law(ctx: Ctx, value, path: str, n: int) -> ConvergenceLaw:
     if not isinstance(value, dict):
         raise ctx.error(path, f"must be a mapping such as {{type: linear, K: 6.5}}, got {describe(value)}")
     kind = Law(choice(ctx, value.get("type"), f"{path}.type", [x.value for x in Law]))
-    keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer", "discretization"),
+    keys = {Law.LINEAR: ("type", "K"), Law.SLIDING: ("type", "U", "boundary_layer", "discretization", "compensation"),
             Law.FINITE_TIME: ("type", "K", "rho", "boundary_layer", "discretization")}[kind]
-    m = Map(ctx, value, path, keys, null_ok=("K", "U", "rho", "boundary_layer", "discretization"))
+    m = Map(ctx, value, path, keys, null_ok=("K", "U", "rho", "boundary_layer", "discretization", "compensation"))
     gain_key = "U" if kind is Law.SLIDING else "K"
     gain = vector(ctx, m.required(gain_key), f"{path}.{gain_key}", n, gt=0, param=True)
     rho = None
@@ -271,7 +271,11 @@ def _read_law(ctx: Ctx, value, path: str, n: int) -> ConvergenceLaw:
     if m.get("boundary_layer") is not None:
         layer = vector(ctx, m.get("boundary_layer"), f"{path}.boundary_layer", n, gt=0, param=True)
     if _read_discretization(ctx, m, f"{path}.discretization", kind) == "implicit":
-        return ImplicitLaw(kind, gain, rho, layer)
+        return ImplicitLaw(kind, gain, rho, layer, compensation=choice(
+            ctx, m.get("compensation", "observer"), f"{path}.compensation", ("observer", "one_sample")))
+    if m.get("compensation") is not None:
+        raise ctx.error(f"{path}.compensation", "applies only to discretization: implicit (the explicit law "
+                                                "has no one-step prediction of sigma to compensate in)")
     return ConvergenceLaw(kind, gain, rho, layer)
 
 

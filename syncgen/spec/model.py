@@ -77,6 +77,7 @@ class ImplicitLaw(ConvergenceLaw):
     subclass, not a field of ConvergenceLaw, because the build's identity hashes every field of the spec
     (emit/identity.py): an explicit law, every spec written before the key, keeps its meaning and bytes."""
     discretization: str = "implicit"
+    compensation: str = "observer"   # observer: rhat by the loop's observer; one_sample: rhat[k] = r[k-1]
 
 
 @dataclass(frozen=True)

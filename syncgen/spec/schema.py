@@ -34,7 +34,11 @@ LAW = {
                         "boundary_layer": _per_axis(POSITIVE, "phi, rad/s"),
                         "discretization": {"enum": ["explicit", "implicit"], "default": "explicit",
                                            "description": "implicit: Psi in U sgn(sigma[k+1]), no numerical "
-                                                          "chattering"}},
+                                                          "chattering"},
+                        "compensation": {"enum": ["observer", "one_sample"], "default": "observer",
+                                         "description": "implicit only: the residual of the equivalent control "
+                                                        "by the loop's observer (lag 1/L, sliding band O(Ts)) or "
+                                                        "as last sample's (deadbeat, band O(Ts^2))"}},
          "required": ["U"], "additionalProperties": False},
         {"properties": {"type": {"const": "finite_time"}, "K": _per_axis(POSITIVE, "K"),
                         "rho": {"type": "number", "exclusiveMinimum": 0, "exclusiveMaximum": 1},

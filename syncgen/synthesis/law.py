@@ -106,7 +106,7 @@ class _LoopSX:
         self.implicit = None
         if loop.law.discretization == psi.IMPLICIT:        # fhat = the known part + the observed residual
             self.implicit = psi.ImplicitLoop(loop, self.g, self.sigma, structure.apply(M, de), xi, started, ts)
-            self.fhat, self.xi, self.f = self.implicit.fhat, self.implicit.xi, self.implicit.f
+            self.fhat, self.xi, self.f, self.g = self.implicit.fhat, self.implicit.xi, self.implicit.f, self.implicit.g
             return
         g_sigma = ca.DM(self.g) * self.sigma
         self.fhat = ca.vertcat(*[ca.if_else(started[k], xi[k] - g_sigma[k], 0) for k in range(n)])

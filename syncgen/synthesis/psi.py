@@ -22,6 +22,8 @@ acceleration) is not. The law splits the equivalent control accordingly:
 
 so that rhat[k+1] = e^(-L Ts) rhat[k] + (1 - e^(-L Ts)) r[k] exactly, and inside |sigma| <= beta U
 (no boundary layer) sigma[k+1] = beta (rhat[k] - r[k]): zero, to rounding, once rhat = r.
+With `compensation: one_sample` g Ts = 1 (the limit L -> inf): rhat[k+1] = r[k], the last sample's residual,
+so sigma[k+1] = beta (r[k-1] - r[k]) = O(Ts^2) for a smoothly changing r instead of the lag's beta r'/g = O(Ts).
 """
 
 from __future__ import annotations
@@ -32,9 +34,10 @@ import numpy as np
 from ..errors import SpecError
 from ..spec.model import Law, Mode, Spec
 
-__all__ = ["IMPLICIT", "ImplicitLoop", "beta", "check_implicit", "explicit"]
+__all__ = ["IMPLICIT", "ONE_SAMPLE", "ImplicitLoop", "beta", "check_implicit", "explicit"]
 
 IMPLICIT = "implicit"
+ONE_SAMPLE = "one_sample"
 
 
 def explicit(law, sigma: ca.SX, k: int) -> ca.SX:
@@ -68,6 +71,8 @@ class ImplicitLoop:
         n = sigma.shape[0]
         C = np.asarray(loop.C, dtype=float)
         b = beta(C, ts)
+        if loop.law.compensation == ONE_SAMPLE:        # g Ts = 1: rhat[k+1] = r[k], deadbeat
+            g = np.full(n, 1.0 / ts)
         self.beta, self.h, self.ts, self.g = b, g * ts / b, ts, g
         self.sigma = sigma
         self.drift = ca.DM(ts * C) * de_z                    # Ts C de_z: sigma's known change over the step
