@@ -403,3 +403,53 @@ def test_supervision_client(cc, tmp_path):
     assert 0 < r["trip_ms"] <= 5.0 and r["flags"] & 0x2, r
     assert 0 < r["rest_after"] <= 0.5, r
     assert r["ok"], r
+
+
+# ----------------------------------------------------------------------------- a compliant plant
+# client.c's two-mass plant (load_share, stiffness, damping): half of each axis's true inertia behind a shaft,
+# the controller reading the motor. Promises: the motor settles as on the rigid plant, the load settles at
+# ref - load / k (the shaft's static twist under the client's load torque) within SSE_MAX, every torque within
+# its limit, and the run really twists the shaft (a rigid plant would pass the rest as well).
+COMPLIANT_STEM = "client_compliant"
+COMPLIANT = {"load_share": 0.5, "stiffness": 200.0, "damping": 0.01}
+CLIENT_SCALE = (1.25, 0.8)         # client.c's true inertia pattern
+CLIENT_LOAD = (0.05, -0.03, 0.02, -0.04)
+
+
+@pytest.mark.parametrize("cc", COMPILERS)
+def test_client_compliant(cc, builds, tmp_path):
+    if shutil.which(cc) is None:
+        pytest.fail(f"{cc} is not installed: the client is compiled with gcc and clang")
+    build_dir, spec = builds(COMPLIANT_STEM)
+    name, n = spec["name"], len(spec["axes"])
+    ref = [1.0, -1.5, 2.0, 3.0]
+    limits = [ax["torque_limit"] for ax in spec["axes"]]
+    p_part, spike = first_step_figures(spec, ref)
+    exe = tmp_path / f"client_{name}_{cc}"
+    compile_client(cc, build_dir, name, exe)
+    share, k, d = COMPLIANT["load_share"], COMPLIANT["stiffness"], COMPLIANT["damping"]
+    args = [f"inertia={_csv(ax['inertia'] for ax in spec['axes'])}", f"ref={_csv(ref)}", f"p0={_csv(p_part)}",
+            f"spike={_csv(spike)}", f"duration={DURATION}", f"window={WINDOW}", f"sse_max={SSE_MAX}",
+            f"limit={_csv(limits)}", f"load_share={_csv([share] * n)}", f"stiffness={_csv([k] * n)}",
+            f"damping={_csv([d] * n)}"]
+    proc = subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=60)
+    assert proc.returncode in (0, 1), f"client crashed or misused (rc {proc.returncode}):\n{proc.stdout}\n{proc.stderr}"
+    r = json.loads([ln for ln in proc.stdout.splitlines() if ln.startswith("{")][-1])
+    print(f"\n{COMPLIANT_STEM} [{cc}]: {json.dumps(r)}")
+
+    # the client's plant is the two-mass drive it was asked for: its resonance is the undamped closed form
+    true = [ax["inertia"] * CLIENT_SCALE[i % 2] for i, ax in enumerate(spec["axes"])]
+    expected = [math.sqrt(k / ((1 - share) * a) + k / (share * a)) / (2 * math.pi) for a in true]
+    assert np.allclose(r["compliant"]["resonance_hz"], expected, rtol=1e-12), (r["compliant"], expected)
+    # ... and the run twists the shaft far beyond the settling tolerance (it is not a rigid plant in disguise)
+    assert min(r["compliant"]["max_twist"]) > 100 * SSE_MAX, r["compliant"]
+
+    assert r["finite"] and r["bad_status"] == 0, r
+    assert max(r["steady_state_error"]) < SSE_MAX, r["steady_state_error"]
+    assert r["limit_violations"] == 0, r
+    # the load behind the shaft reaches the reference too, offset by the static twist load / k
+    assert max(r["compliant"]["load_tail_error"]) < SSE_MAX, r["compliant"]
+    twist = [abs(CLIENT_LOAD[i % 4]) / k for i in range(n)]
+    assert min(twist) >= 10 * SSE_MAX     # the offset is real: a client that ignored it would fail
+    assert r["independent"] and r["nonfinite_failures"] == 0 and r["resume_identical"], r
+    assert proc.returncode == 0 and r["failures"] == 0, r["failed"]

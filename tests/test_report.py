@@ -108,8 +108,11 @@ def plots_of(spec_path) -> int:
 
 
 def plants_of(spec_path) -> list[str]:
-    """The plants the margins are computed at: the nominal, and the simulation's when it scales the inertia."""
-    return ["nominal"] + ["simulated_inertia"] * any(s != 1.0 for s in load(spec_path).simulation.plant.inertia_scale)
+    """The plants the margins are computed at: the nominal, the simulation's when it scales the inertia, and the
+    compliant plant when an axis is a two-mass drive."""
+    plant = load(spec_path).simulation.plant
+    return (["nominal"] + ["simulated_inertia"] * any(s != 1.0 for s in plant.inertia_scale)
+            + ["compliant"] * plant.any_compliant)
 
 
 def _assert_rendered(r, spec_path):
@@ -129,7 +132,8 @@ def _assert_rendered(r, spec_path):
     assert "margins.closure" in names
     assert {n.rsplit(".", 1)[1] for n in names if n.count(".") == 2} == set(plants)
     assert "broken at the plant input" in m["what"] and "acceptance" in m["what"]
-    assert ("simulation.plant.inertia_scale" in m["what"]) == (len(plants) == 2)
+    assert ("simulation.plant.inertia_scale" in m["what"]) == ("simulated_inertia" in plants)
+    assert ("simulation.plant.load_inertia" in m["what"]) == ("compliant" in plants)
     assert m["notJudged"] == (not judged(load(spec_path)))
 
 

@@ -6,7 +6,8 @@ the domain's centre) around the sampled plant `a_k s_k q_k'' = tau_k` under a he
 
     q[k+1] = q + Ts w + Ts^2 / (2 a s) tau,    w[k+1] = w + Ts / (a s) tau
 
-with s the inertia scale (1: the nominal plant). Its Jacobian at the origin is the state matrix
+with s the inertia scale (1: the nominal plant), or around the compliant plant of twomass.py (the two-mass drives
+sampled exactly, the controller handed the encoder's side). Its Jacobian at the origin is the state matrix
 of the linear closed loop when Psi is linear; for the sliding and finite-time laws it is the
 linear part inside the boundary layer (or, without one, the loop with Psi's discontinuous part
 removed), and it says nothing about saturation, friction or the reaching phase.
@@ -23,6 +24,7 @@ import numpy as np
 
 from ..synthesis.law import Design, design
 from ..spec.model import Spec
+from .twomass import SampledPlant
 
 NEUTRAL_TOL = 1e-9          # |z| within this of 1 is a neutral (undamped) mode
 
@@ -48,8 +50,8 @@ class Certificate:
         return self.spectral_radius < 1.0 - NEUTRAL_TOL
 
 
-def state_labels(d: Design) -> list[str]:
-    labels = ["plant.q"] * d.spec.n + ["plant.w"] * d.spec.n
+def state_labels(d: Design, plant=None) -> list[str]:
+    labels = list(plant.labels) if isinstance(plant, SampledPlant) else ["plant.q"] * d.spec.n + ["plant.w"] * d.spec.n
     if d.step_counts is not None:
         labels += ["sensor.last_position"] * d.spec.n
     for b in d.blocks:
@@ -57,38 +59,63 @@ def state_labels(d: Design) -> list[str]:
     return labels
 
 
-def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
-    """The linearized closed-loop state matrix, state (q, w, x); with sensors (q, w, y_prev, x): the
-    count path, its estimator fed the position y = q and dy = q - y_prev (quantization left out)."""
-    n, nx, ts = d.spec.n, d.n_states, d.spec.sample_time
-    scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
+def plant_model(d: Design, plant=None):
+    """(z, q, w, advance, z0) of the sampled plant: its state z (SX), the measured positions and velocities (SX in
+    z), advance(tau) = z[k+1] under the held torque, the state at rest at the operating point. `plant`: None (the
+    nominal inertia), an inertia scale per axis (the rigid plant a s q'' = tau) or a twomass.SampledPlant."""
+    n, ts = d.spec.n, d.spec.sample_time
+    q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
+    if isinstance(plant, SampledPlant):
+        z = ca.SX.sym("z", plant.A.shape[0])
+        return (z, ca.mtimes(ca.DM(plant.Cq), z), ca.mtimes(ca.DM(plant.Cw), z),
+                lambda tau: ca.mtimes(ca.DM(plant.A), z) + ca.mtimes(ca.DM(plant.B), tau), plant.P @ q0)
+    scale = np.ones(n) if plant is None else np.asarray(plant, dtype=float)
     a = np.array([ax.inertia for ax in d.spec.axes]) * scale
-    q, w, x = ca.SX.sym("q", n), ca.SX.sym("w", n), ca.SX.sym("x", nx)
+    q, w = ca.SX.sym("q", n), ca.SX.sym("w", n)
+
+    def advance(tau):
+        acc = tau / ca.DM(a)
+        return ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc)
+    return ca.vertcat(q, w), q, w, advance, np.concatenate([q0, np.zeros(n)])
+
+
+def controller(d: Design, q, w):
+    """(tau, x, x_next, sensor, sensor_next, sensor0) of the generated step at rest on the reference, handed the
+    measured q and w (SX): with sensors the count path, its estimator fed y = q and dy = q - y_prev
+    (quantization left out), y_prev a state of its own."""
+    n, nx = d.spec.n, d.n_states
+    x = ca.SX.sym("x", nx)
     # the equilibrium: at rest at the operating point, on the reference (task modes: h_ref = h(q0))
     q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
-    ref0 = np.array(d.h(q0)).ravel()
+    ref0 = ca.DM(np.array(d.h(q0)).ravel())
     if d.step_counts is None:
-        tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ca.DM(ref0), ca.DM.zeros(n))
-        sensor, sensor_next, sensor0 = [], [], []
-    else:
-        y_prev = ca.SX.sym("y_prev", n)
-        tau, xn = d.step_counts(x, ca.DM.ones(nx), ca.DM.ones(n), q, q - y_prev, ca.DM(ref0), ca.DM.zeros(n))
-        sensor, sensor_next, sensor0 = [y_prev], [q], [q0]
-    acc = tau / ca.DM(a)
-    nxt = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, *sensor_next, xn)
-    state = ca.vertcat(q, w, *sensor, x)
+        tau, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ref0, ca.DM.zeros(n))
+        return tau, x, xn, [], [], []
+    y_prev = ca.SX.sym("y_prev", n)
+    tau, xn = d.step_counts(x, ca.DM.ones(nx), ca.DM.ones(n), q, q - y_prev, ref0, ca.DM.zeros(n))
+    return tau, x, xn, [y_prev], [q], [q0]
+
+
+def closed_loop_matrix(d: Design, inertia_scale=None) -> np.ndarray:
+    """The linearized closed-loop state matrix, state (plant, x) with the plant's state (q, w) (plant_model);
+    with sensors (plant, y_prev, x)."""
+    z, q, w, advance, z0 = plant_model(d, inertia_scale)
+    tau, x, xn, sensor, sensor_next, sensor0 = controller(d, q, w)
+    nxt = ca.vertcat(advance(tau), *sensor_next, xn)
+    state = ca.vertcat(z, *sensor, x)
     jac = ca.Function("closed_loop", [state], [ca.jacobian(nxt, state)])
-    return np.array(jac(np.concatenate([q0, np.zeros(n), *sensor0, np.zeros(nx)])))
+    return np.array(jac(np.concatenate([z0, *sensor0, np.zeros(d.n_states)])))
 
 
 def certify(d: Design, inertia_scale=None) -> Certificate:
+    """`inertia_scale`: the plant (plant_model): None, an inertia scale, or a twomass.SampledPlant."""
     A = closed_loop_matrix(d, inertia_scale)
     vals, vecs = np.linalg.eig(A)
     try:
         left = np.linalg.inv(vecs)
     except np.linalg.LinAlgError:        # defective matrix: fall back to the right eigenvectors
         left = vecs.conj().T
-    labels = state_labels(d)
+    labels = state_labels(d, inertia_scale)
     order = np.argsort(-np.abs(vals), kind="stable")
     modes = []
     ts = d.spec.sample_time

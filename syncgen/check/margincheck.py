@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..synthesis.law import Design
-from . import margins as _margins
+from . import certify as _certify, margins as _margins, twomass as _twomass
 from .margins import LoopMargins
 from .result import Check
 
@@ -43,7 +45,11 @@ def headroom(m: LoopMargins, acc) -> list[tuple[str, str, float, str]]:
 
 
 def shortfalls(m: LoopMargins, acc) -> list[tuple[str, str]]:
-    """(acceptance key, what falls short) for each threshold the loop misses (a NaN figure misses)."""
+    """(acceptance key, what falls short) for each threshold the loop misses (a NaN figure misses); a loop that
+    is unstable closed misses every one (its margins describe no stable loop)."""
+    if not m.closed_radius < 1.0 - _certify.NEUTRAL_TOL:
+        return [("sensitivity_peak_max", f"the loop closed is not stable (spectral radius {m.closed_radius:.9g}): "
+                 "its margins describe no stable loop")]
     return [(key, text) for key, _, ratio, text in headroom(m, acc) if not ratio >= 1.0]
 
 
@@ -71,4 +77,47 @@ def margin_checks(d: Design, loops: list[LoopMargins] | None = None) -> list[Che
     out.append(Check("margins.closure", worst, f"<= {_margins.CLOSURE_TOL:g}", worst <= _margins.CLOSURE_TOL, "",
                      f"the {len(loops)} loop transfers closed again have the certificate's poles (the backward error "
                      "of each pole in the other matrix, balanced): the margins and the certificate are one loop"))
+    return out
+
+
+def resonance_checks(d: Design, loops: list[LoopMargins]) -> list[Check]:
+    """One check per compliant axis (simulation.plant.load_inertia > 0): its first resonance and anti-resonance
+    (twomass.py), where they lie against the loop's crossover at the rigid plant, and whether the loop against
+    the compliant plant is stable (the certificate there) with the axis's loop meeting the margin thresholds."""
+    spec = d.spec
+    res = _twomass.resonances(spec)
+    if not res:
+        return []
+    cert = _certify.certify(d, dict(_margins.plants(spec))["compliant"])
+    rigid = "simulated_inertia" if any(v != 1.0 for v in spec.simulation.plant.inertia_scale) else "nominal"
+    acc, linear = spec.acceptance, _margins.judged(spec)
+    out = []
+    for r in res:
+        own = {m.plant: m for m in loops if m.name == r.name}
+        fc, flex = own[rigid].gain_crossover, own["compliant"]
+        f_r, f_a = r.omega_r / (2 * math.pi), r.omega_a / (2 * math.pi)
+        text = f"first resonance {f_r:.4g} Hz (anti-resonance {f_a:.4g} Hz, damping ratio {r.damping_ratio:.2g}) "
+        if fc is None:
+            text += "(the loop at the rigid plant has no gain crossover)"
+        else:
+            text += (f"lies {'below' if r.omega_r < fc else 'above'} the loop's crossover {_hz(fc)} "
+                     f"({r.omega_r / fc:.3g} x, the loop broken at the torque of {r.name} at the rigid plant)")
+        text += f"; encoder on the {r.encoder} side: "
+        short = shortfalls(flex, acc) if linear else []
+        if not cert.stable:
+            worst = cert.modes[0]
+            rate = abs(np.log(complex(worst.z))) / spec.sample_time
+            text += (f"the loop against the compliant plant is unstable (spectral radius {cert.spectral_radius:.6g}, "
+                     f"its mode at {_hz(rate)} in {'+'.join(worst.states)})")
+        elif short:
+            text += ("the loop against the compliant plant is stable, but its margins fall short: "
+                     + "; ".join(s for _, s in short) + f" ({figures_text(flex)})")
+        else:
+            text += ("the loop against the compliant plant is stable" +
+                     (f" and meets the margin thresholds: {figures_text(flex)}" if linear else
+                      " (the law's linear part; its margins are not judged)"))
+        ok = cert.stable and not short
+        out.append(Check(f"resonance.{r.name}", f"{f_r:.4g} Hz", "stable" + (", margins met" if linear else ""),
+                         ok, "acceptance." + short[0][0] if short and cert.stable else "simulation.plant.stiffness",
+                         text))
     return out

@@ -29,7 +29,8 @@ import scipy.linalg
 
 from ..spec.model import Law, Spec
 from ..synthesis.law import Design
-from .certify import closed_loop_matrix
+from . import twomass
+from .certify import closed_loop_matrix, controller, plant_model
 
 RESPONSE_BLOCK = 256    # frequencies per batched solve
 FREQUENCIES = 2000      # log grid points, from OMEGA_LOW_FACTOR x the slowest closed-loop pole to Nyquist
@@ -41,7 +42,7 @@ CLOSURE_TOL = 1e-9      # the loop closed again must have the certificate's pole
 class LoopMargins:
     name: str                   # "q1", or "e_s[1]" for a sync component
     where: str                  # where the loop is broken, in words
-    plant: str                  # "nominal" | "simulated_inertia"
+    plant: str                  # "nominal" | "simulated_inertia" | "compliant"
     sample_time: float
     gain_margin: float          # dB the loop gain may rise by (inf: no phase crossover above)
     lower_gain_margin: float    # dB it may fall by (inf: none below)
@@ -56,6 +57,7 @@ class LoopMargins:
     closure_error: float        # how far the loop closed again is from the certificate's poles (closure_error())
     omega: np.ndarray = field(repr=False, compare=False)
     response: np.ndarray = field(repr=False, compare=False)     # L(e^{j omega Ts})
+    closed_radius: float = 0.0  # spectral radius of the loop closed again (>= 1: the margins describe no stable loop)
 
     @property
     def delay_margin_samples(self) -> float:
@@ -68,28 +70,17 @@ def judged(spec: Spec) -> bool:
 
 
 def broken_loop(d: Design, b: np.ndarray, c: np.ndarray, inertia_scale=None):
-    """(A, B, C, D) of the certificate's loop broken at the torque direction b, read back along c."""
-    spec = d.spec
-    n, nx, ts = spec.n, d.n_states, spec.sample_time
-    scale = np.ones(n) if inertia_scale is None else np.asarray(inertia_scale, dtype=float)
-    a = np.array([ax.inertia for ax in spec.axes]) * scale
-    q, w, x, u = ca.SX.sym("q", n), ca.SX.sym("w", n), ca.SX.sym("x", nx), ca.SX.sym("u")
-    q0 = np.array(d.operating_point or [0.0] * n, dtype=float)
-    ref0 = ca.DM(np.array(d.h(q0)).ravel())
-    if d.step_counts is None:
-        tau_c, xn = d.step(x, ca.DM.ones(nx), ca.DM.ones(n), q, w, ref0, ca.DM.zeros(n))
-        sensor, sensor_next, sensor0 = [], [], []
-    else:
-        y_prev = ca.SX.sym("y_prev", n)
-        tau_c, xn = d.step_counts(x, ca.DM.ones(nx), ca.DM.ones(n), q, q - y_prev, ref0, ca.DM.zeros(n))
-        sensor, sensor_next, sensor0 = [y_prev], [q], [q0]
+    """(A, B, C, D) of the certificate's loop broken at the torque direction b, read back along c. `inertia_scale`:
+    the plant, as certify.plant_model takes it (None, an inertia scale, or the compliant plant)."""
+    p, q, w, advance, p0 = plant_model(d, inertia_scale)
+    tau_c, x, xn, sensor, sensor_next, sensor0 = controller(d, q, w)
+    u = ca.SX.sym("u")
     y = ca.mtimes(ca.DM(c).T, tau_c)
-    acc = (tau_c + ca.DM(b) * (u - y)) / ca.DM(a)
-    z = ca.vertcat(q, w, *sensor, x)
-    z_next = ca.vertcat(q + ts * w + 0.5 * ts ** 2 * acc, w + ts * acc, *sensor_next, xn)
+    z = ca.vertcat(p, *sensor, x)
+    z_next = ca.vertcat(advance(tau_c + ca.DM(b) * (u - y)), *sensor_next, xn)
     f = ca.Function("broken_loop", [z, u], [ca.jacobian(z_next, z), ca.jacobian(z_next, u),
                                             ca.jacobian(y, z), ca.jacobian(y, u)])
-    z0 = np.concatenate([q0, np.zeros(n), *sensor0, np.zeros(nx)])
+    z0 = np.concatenate([p0, *sensor0, np.zeros(d.n_states)])
     return tuple(np.array(m) for m in f(z0, 0.0))
 
 
@@ -161,6 +152,26 @@ def disk_margins(resp: np.ndarray) -> tuple[float, float]:
     return 20 * math.log10(gamma), math.degrees(math.acos(2.0 / (gamma + 1.0 / gamma)))
 
 
+def crossover_margins(pms, wgcs) -> tuple[float, float | None, float]:
+    """(phase margin deg, the crossover of the smallest delay margin rad/s, that delay margin s) from
+    python-control's phase margins and gain crossovers (inf, None, inf: no crossover)."""
+    pm, w_gc, delay = math.inf, None, math.inf
+    for p, w in zip(np.atleast_1d(pms), np.atleast_1d(wgcs)):
+        if not (np.isfinite(p) and np.isfinite(w) and w > 0):
+            continue
+        # the phase lag that takes L to -1 at this crossover, in [0, 360): python-control's figure is 180 + the
+        # unwrapped phase, which past a resonance (the phase of a two-mass drive rises by 180 deg between its
+        # anti-resonance and its resonance) can read -174 for an L at +6 deg, 174 deg from -1. The phase margin
+        # is the smaller change of either sign that reaches -1 (p itself for 0 < p <= 180), the delay margin
+        # the lag over the frequency.
+        lag = float(p) % 360.0
+        pm = min(pm, min(lag, 360.0 - lag))
+        dm = math.radians(lag) / float(w)
+        if dm < delay:
+            delay, w_gc = dm, float(w)
+    return pm, w_gc, delay
+
+
 def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_scale=None,
                  frequencies: int = FREQUENCIES) -> LoopMargins:
     import control          # here: python-control imports matplotlib, which `syncgen build` must not touch
@@ -187,25 +198,21 @@ def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_sca
     gm_db = 20 * math.log10(gm) if np.isfinite(gm) else math.inf
     lgm_db = -20 * math.log10(lgm) if lgm > 0 else math.inf
     w_pc = w_up if gm_db <= lgm_db else w_down
-    pm, w_gc, delay = math.inf, None, math.inf
-    for p, w in zip(np.atleast_1d(pms), np.atleast_1d(wgcs)):
-        if not (np.isfinite(p) and np.isfinite(w) and w > 0):
-            continue
-        pm = min(pm, float(p))
-        dm = max(math.radians(float(p)), 0.0) / float(w)     # a negative phase margin: no delay to spare
-        if dm < delay:
-            delay, w_gc = dm, float(w)
+    pm, w_gc, delay = crossover_margins(pms, wgcs)
     S = np.abs(1.0 / (1.0 + resp))
     i = int(np.argmax(S))
     return LoopMargins(name, where, plant, ts, gm_db, lgm_db, None if w_pc is None else float(w_pc), pm, w_gc,
-                       delay, float(S[i]), float(omega[i]), float(dgm), float(dpm), closure, omega, resp)
+                       delay, float(S[i]), float(omega[i]), float(dgm), float(dpm), closure, omega, resp,
+                       float(max(abs(np.linalg.eigvals(closed)))))
 
 
-def plants(spec: Spec) -> list[tuple[str, tuple[float, ...] | None]]:
-    """(label, inertia scale) of the plants the certificate and the margins analyse: the nominal one, and the
-    simulation's inertia when it differs."""
+def plants(spec: Spec) -> list[tuple[str, object]]:
+    """(label, plant) of the plants the certificate and the margins analyse: the nominal one (None), the
+    simulation's inertia when it differs (its inertia scale), and when some axis is a two-mass drive the compliant
+    plant at the simulation's inertia (a twomass.SampledPlant)."""
     scale = spec.simulation.plant.inertia_scale
-    return [("nominal", None)] + ([("simulated_inertia", scale)] if any(v != 1.0 for v in scale) else [])
+    out = [("nominal", None)] + ([("simulated_inertia", scale)] if any(v != 1.0 for v in scale) else [])
+    return out + ([("compliant", twomass.sampled(spec))] if spec.simulation.plant.any_compliant else [])
 
 
 def margins(d: Design) -> list[LoopMargins]:

@@ -158,7 +158,8 @@ _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 _MARGIN_KINDS = {"bode": "Bode plot of the loop transfer L: |L|, the phase of L, and |S| = |1/(1+L)|, "
                          f"|T| = |L/(1+L)| with the Ms = {MS_LIMIT:g} line",
                  "nyquist": f"Nyquist plot of L, with the critical point -1 and the Ms = {MS_LIMIT:g} circle around it"}
-_PLANTS = {"nominal": "nominal inertia", "simulated_inertia": "the simulation's inertia (simulation.plant.inertia_scale)"}
+_PLANTS = {"nominal": "nominal inertia", "simulated_inertia": "the simulation's inertia (simulation.plant.inertia_scale)",
+           "compliant": "the compliant plant (simulation.plant.load_inertia, stiffness, damping: two-mass drives)"}
 
 
 def png_display_size(png: bytes, dpi: int = REPORT_DPI) -> tuple[int, int]:
@@ -211,6 +212,7 @@ def _margin_facts(spec: Spec, report: Report) -> dict:
             "sync_what": ("T J^-T tau", "the task force at the operating point in the coupling matrix's coordinates")
             if spec.task is not None else ("T tau", "the torque in the coupling matrix's coordinates"),
             "simulated": "simulated_inertia" in {plant for _, plant in loops},
+            "compliant": "compliant" in {plant for _, plant in loops},
             "scale": ", ".join(f"{ax.name} x{s:g}" for ax, s in zip(spec.axes, scale)),
             "thresholds": (f"Ms <= {acc.sensitivity_peak_max:g}, phase margin >= {acc.phase_margin_min:g} deg, "
                            f"gain margin >= {acc.gain_margin_min:g} dB (up and down), "

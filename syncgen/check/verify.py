@@ -25,7 +25,7 @@ from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
 from . import margins as _margins
 from .chatter import chatter_checks
-from .margincheck import margin_checks
+from .margincheck import margin_checks, resonance_checks
 from .noisecheck import noise_checks
 from . import supervision
 from .result import Check, Report
@@ -338,7 +338,7 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None =
         check_outputs(plot_dir=plot_dir)          # before the work, not after it
     d = design(spec)
     loops = _margins.margins(d)
-    checks = static_checks(d) + _certificate(d) + margin_checks(d, loops)
+    checks = static_checks(d) + _certificate(d) + margin_checks(d, loops) + resonance_checks(d, loops)
     if plot_dir is not None:
         from .marginplots import write_margin_plots
         written = write_margin_plots(spec.name, loops, Path(plot_dir))

@@ -151,13 +151,26 @@ def _context(d: Design) -> dict:
         "viscous": _join(plant.viscous), "coulomb": _join(plant.coulomb), "load": _join(plant.load),
         "step_torque": _join(plant.step_disturbance.torque if plant.step_disturbance else [0.0] * n),
         "step_at": repr(plant.step_disturbance.at if plant.step_disturbance else -1.0),
-        "spring": repr(plant.coupling_stiffness),
+        "spring": repr(plant.coupling_stiffness), "compliant": _compliant(spec),
         "ref_value": _join(sim.reference.value), "ref_frequency": repr(sim.reference.frequency),
         "events": events, "first_fault_step": first_fault,
         "sim_counts_per_unit": _join(spec.sensors.counts_per_unit) if est else "",
         "sim_counter_mask": ", ".join(f"0x{(1 << b) - 1:X}UL" for b in spec.sensors.counter_bits) if est else "",
         "sim_direction": ", ".join(f"{d:d}.0" for d in spec.sensors.direction) if est else "",
     }
+
+
+def _compliant(spec) -> dict | bool:
+    """The two-mass drives of <name>_sim.c (sim_compliant.c.j2), or False when every axis is rigid (the rigid
+    template, unchanged)."""
+    plant = spec.simulation.plant
+    if not plant.any_compliant:
+        return False
+    true = [ax.inertia * s for ax, s in zip(spec.axes, plant.inertia_scale)]
+    return {"substeps": plant.substeps(tuple(true), spec.sample_time),
+            "load_share": _join(j / a for j, a in zip(plant.load_inertia, true)),
+            "stiffness": _join(plant.stiffness), "damping": _join(plant.damping),
+            "encoder_load": ", ".join("1" if e == "load" else "0" for e in plant.encoder)}
 
 
 def _supervision(d: Design) -> dict:

@@ -7,6 +7,7 @@ documents each key). Nothing here reads YAML.
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass
 
 
@@ -24,6 +25,7 @@ TASK_MODES = (Mode.TASK, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 MATRIX_MODES = (Mode.SYNC, Mode.COUPLED_ERROR, Mode.COUPLED_CONTROL, Mode.TASK_SYNC, Mode.TASK_COUPLED_ERROR)
 NAMED_MATRICES = ("hadamard", "common_difference")
 SETTLING_BAND = 0.02       # settling: |e_k| stays within 2% of |e_k(0)| (metrics.py)
+SUBSTEPS_PER_PERIOD = 20  # the validation simulation's RK4 steps per period of the fastest transmission (Plant)
 STEADY_WINDOW = 1.0        # s: steady-state, sync and saturation figures are taken over the last second
 
 
@@ -112,6 +114,44 @@ class Plant:
     coupling_stiffness: float
     load: tuple[float, ...]
     step_disturbance: StepDisturbance | None
+    # compliant (two-mass) drives, per axis, reflected to the axis's position unit (docs/spec.md): of the true
+    # inertia a s, load_inertia sits behind a transmission of this stiffness and damping; 0: a rigid axis.
+    # Empty tuples (a Plant built in code): every axis rigid.
+    load_inertia: tuple[float, ...] = ()
+    stiffness: tuple[float, ...] = ()
+    damping: tuple[float, ...] = ()
+    encoder: tuple[str, ...] = ()          # motor | load: the side the measured position comes from
+
+    def compliant(self, k: int) -> bool:
+        """Whether axis k is a two-mass drive (a load inertia behind a transmission)."""
+        return bool(self.load_inertia) and self.load_inertia[k] > 0
+
+    @property
+    def any_compliant(self) -> bool:
+        return any(v > 0 for v in self.load_inertia)
+
+    def two_mass(self, k: int, true_inertia: float) -> tuple[float, float, float, float]:
+        """(J_m, J_l, stiffness, damping) of compliant axis k whose true inertia (a s) is `true_inertia`."""
+        j_l = self.load_inertia[k]
+        return true_inertia - j_l, j_l, self.stiffness[k], self.damping[k] if self.damping else 0.0
+
+    def fastest_rate(self, k: int, true_inertia: float) -> float:
+        """rad/s: the largest |s| of the transmission's relative motion s^2 + c s + omega_r^2 = 0 (omega_r the
+        first resonance, c = d (1/J_m + 1/J_l)); 0 for a rigid axis."""
+        if not self.compliant(k):
+            return 0.0
+        j_m, j_l, stiff, damp = self.two_mass(k, true_inertia)
+        inv = 1.0 / j_m + 1.0 / j_l
+        omega2, c = stiff * inv, damp * inv
+        if c * c <= 4.0 * omega2:
+            return omega2 ** 0.5
+        return 0.5 * (c + (c * c - 4.0 * omega2) ** 0.5)
+
+    def substeps(self, true_inertia: tuple[float, ...], ts: float) -> int:
+        """RK4 steps per sample in the validation simulation: at least SUBSTEPS_PER_PERIOD per period 2 pi / rate
+        of the fastest transmission (1: every axis rigid)."""
+        rate = max((self.fastest_rate(k, a) for k, a in enumerate(true_inertia)), default=0.0)
+        return max(1, math.ceil(SUBSTEPS_PER_PERIOD * ts * rate / (2 * math.pi) - 1e-9))
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,7 @@ docs/spec.md.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import struct
 
@@ -37,7 +38,7 @@ def read_simulation(ctx: Ctx, value, n: int, ts: float, inertia: tuple[float, ..
         raise ctx.error("simulation.duration", f"{duration:g} s is {duration / ts:.3g} samples; at most 5e7")
     if duration < ts:
         raise ctx.error("simulation.duration", f"must be at least one sample (sample_time {ts:g} s), got {duration:g}")
-    plant = _read_plant(ctx, m.get("plant", {}), n, inertia)
+    plant = _read_plant(ctx, m.get("plant", {}), n, inertia, ts, duration)
     reference = _read_reference(ctx, m.get("reference", {"type": "constant", "value": 1.0}), n, ts)
     events = []
     raw_events = m.get("events", [])
@@ -108,9 +109,10 @@ def _read_event_kind(ctx: Ctx, e: Map, path: str, at: float, axis: int, sensors:
     return Event(at, axis, fault=fault, torque=torque)
 
 
-def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...]) -> Plant:
-    p = Map(ctx, value, "simulation.plant",
-            ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_disturbance"))
+def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...], ts: float = 1.0,
+                duration: float = 0.0) -> Plant:
+    p = Map(ctx, value, "simulation.plant", ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load",
+                                             "step_disturbance") + COMPLIANCE_KEYS)
     step = None
     if p.has("step_disturbance"):
         s = Map(ctx, p.get("step_disturbance"), "simulation.plant.step_disturbance", ("at", "torque"))
@@ -118,15 +120,76 @@ def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...]) -> Plant:
                                vector(ctx, s.required("torque"), "simulation.plant.step_disturbance.torque", n))
     scale = vector(ctx, p.get("inertia_scale", 1.0), "simulation.plant.inertia_scale", n, gt=0, param=True)
     path = "simulation.plant.inertia_scale" + ("" if not isinstance(p.get("inertia_scale"), list) else "[{k}]")
-    for k, (a, s_k) in enumerate(zip(inertia, scale)):
-        true_inertia(ctx, a, s_k, path.format(k=k), k)
-    return Plant(
+    true = tuple(true_inertia(ctx, a, s_k, path.format(k=k), k) for k, (a, s_k) in enumerate(zip(inertia, scale)))
+    plant = Plant(
         inertia_scale=scale,
         viscous=vector(ctx, p.get("viscous", 0.0), "simulation.plant.viscous", n, ge=0),
         coulomb=vector(ctx, p.get("coulomb", 0.0), "simulation.plant.coulomb", n, ge=0),
         coupling_stiffness=number(ctx, p.get("coupling_stiffness", 0.0), "simulation.plant.coupling_stiffness", ge=0),
         load=vector(ctx, p.get("load", 0.0), "simulation.plant.load", n),
         step_disturbance=step)
+    return _read_compliance(ctx, p, plant, true, ts, duration)
+
+
+COMPLIANCE_KEYS = ("load_inertia", "stiffness", "damping", "encoder")
+MAX_SUBSTEPS = 1000          # RK4 steps per sample of the validation simulation (Plant.substeps)
+MAX_SUBSTEPS_TOTAL = 2e8     # ... and over the whole run
+
+
+def _at(p: Map, key: str, k: int) -> str:
+    """The path of axis k's value of a per-axis plant key (the key itself when it was a scalar)."""
+    return f"simulation.plant.{key}" + (f"[{k}]" if isinstance(p.get(key), list) else "")
+
+
+def _read_compliance(ctx: Ctx, p: Map, plant: Plant, true: tuple[float, ...], ts: float, duration: float) -> Plant:
+    """The two-mass drives (docs/spec.md): of each axis's true inertia a s, load_inertia sits behind a transmission
+    of the given stiffness and damping; the motor side, the rest, must be > 0. None declared: `plant` as it is."""
+    n = len(true)
+    given = [key for key in COMPLIANCE_KEYS if p.has(key)]
+    if not given:
+        return plant
+    if not p.has("load_inertia"):
+        raise ctx.error(f"simulation.plant.{given[0]}", "describes a compliant transmission, and "
+                        "simulation.plant.load_inertia (the inertia behind it) is not given: every axis is rigid")
+    j_l = vector(ctx, p.get("load_inertia"), "simulation.plant.load_inertia", n, ge=0, param=True)
+    compliant = [k for k in range(n) if j_l[k] > 0]
+    if not compliant:
+        raise ctx.error("simulation.plant.load_inertia", "is 0 on every axis: every axis is rigid; drop the "
+                        "compliance keys or give an axis a load inertia")
+    for k in compliant:
+        if j_l[k] >= true[k]:
+            raise ctx.error(_at(p, "load_inertia", k), f"must be below the axis's true inertia {true[k]:.4g} "
+                            f"(inertia x inertia_scale: the motor side keeps the rest), got {j_l[k]:g}")
+        if not PARAM_RANGE[0] <= true[k] - j_l[k]:
+            raise ctx.error(_at(p, "load_inertia", k), f"leaves the motor side {true[k] - j_l[k]:.3g} of the true "
+                            f"inertia {true[k]:.4g}: below {PARAM_RANGE[0]:g}")
+    if not p.has("stiffness"):
+        raise ctx.error("simulation.plant.stiffness", f"is required where load_inertia > 0 (axis {compliant[0]}): "
+                        "the transmission's stiffness, torque per unit of twist")
+    stiffness = vector(ctx, p.get("stiffness"), "simulation.plant.stiffness", n, ge=0, param=True)
+    for k in compliant:
+        if stiffness[k] <= 0:
+            raise ctx.error(_at(p, "stiffness", k), f"must be > 0 where load_inertia > 0 (axis {k}), got "
+                            f"{stiffness[k]:g}; a rigid axis has load_inertia 0")
+    damping = vector(ctx, p.get("damping", 0.0), "simulation.plant.damping", n, ge=0)
+    raw = p.get("encoder", "motor")
+    encoder = (tuple(choice(ctx, v, f"simulation.plant.encoder[{k}]", ("motor", "load")) for k, v in enumerate(raw))
+               if isinstance(raw, list) else (choice(ctx, raw, "simulation.plant.encoder", ("motor", "load")),) * n)
+    if len(encoder) != n:
+        raise ctx.error("simulation.plant.encoder", f"must be motor, load or a list of {n} of them (one per "
+                        f"axis), got {len(encoder)}")
+    out = dataclasses.replace(plant, load_inertia=j_l, stiffness=stiffness, damping=damping, encoder=encoder)
+    m = out.substeps(true, ts)
+    if m > MAX_SUBSTEPS or m * duration / ts > MAX_SUBSTEPS_TOTAL:
+        k = max(compliant, key=lambda j: out.fastest_rate(j, true[j]))
+        rate = out.fastest_rate(k, true[k])
+        inv = 1 / j_l[k] + 1 / (true[k] - j_l[k])
+        what = "damping" if (damping[k] * inv) ** 2 > 4 * stiffness[k] * inv else "stiffness"    # overdamped
+        raise ctx.error(_at(p, what, k), f"makes axis {k}'s transmission as fast as {rate / (2 * math.pi):.4g} Hz: "
+                        f"the simulation would take {m} RK4 steps per sample (at least 20 per period) and "
+                        f"{m * duration / ts:.3g} in all; at most {MAX_SUBSTEPS} and {MAX_SUBSTEPS_TOTAL:g}. "
+                        "So stiff a transmission is rigid at this sample time: give the axis load_inertia 0")
+    return out
 
 
 def true_inertia(ctx: Ctx, a: float, scale: float, path: str, k: int) -> float:

@@ -170,6 +170,16 @@ SCHEMA: dict = {
                 "coulomb": _per_axis(NONNEGATIVE, "N m"),
                 "coupling_stiffness": {**NONNEGATIVE, "description": "N m/rad, chain of neighbours"},
                 "load": _per_axis(NUMBER, "N m"),
+                "load_inertia": _per_axis(NONNEGATIVE, "compliant drive: the inertia behind the transmission, "
+                                          "part of inertia x inertia_scale (0: rigid)"),
+                "stiffness": _per_axis(NONNEGATIVE, "compliant drive: the transmission's stiffness, N m/rad, > 0 "
+                                       "where load_inertia > 0"),
+                "damping": _per_axis(NONNEGATIVE, "compliant drive: the transmission's damping, N m s/rad"),
+                "encoder": {"description": "compliant drive: the side the measured position comes from: a scalar "
+                            "(every axis) or one value per axis", "default": "motor",
+                            "oneOf": [{"enum": ["motor", "load"]},
+                                      {"type": "array", "items": {"enum": ["motor", "load"]}, "minItems": 1,
+                                       "maxItems": 256}]},
                 "step_disturbance": {"type": "object", "required": ["at", "torque"], "additionalProperties": False,
                                      "properties": {"at": NONNEGATIVE, "torque": _per_axis(NUMBER, "N m")}}}},
             "reference": {"oneOf": [

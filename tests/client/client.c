@@ -14,6 +14,7 @@
  *   ./client inertia=a0,a1,.. ref=r0,r1,.. [limit=l0,..] p0=b0,.. [spike=s0,..]
  *            [duration=4] [window=0.5] [sse_max=1e-5]
  *            [loss_at=2.51 loss_axis=0 loss_duration=6 loss_tol=1e-3 [step_at=4 step_torque=0.1]]
+ *            [load_share=f0,.. stiffness=k0,.. [damping=d0,..]]
  *   inertia: the spec's nominal inertias; ref: the constant reference; limit: the spec's torque
  *   limits (absent: none); p0: per axis, the torque a plain P-part (K C e0, mapped to torque)
  *   would command at the first sample: the first-step torque must not exceed it; spike: the
@@ -21,6 +22,13 @@
  *   loss_*: a second run in which axis loss_axis's tracking controller is lost at loss_at;
  *   step_*: in that run, a load step of step_torque on the lost axis at step_at, so that the
  *   lost axis must be brought back by what remains of the controller (the sync loop).
+ *   load_share, stiffness, damping: a compliant plant. Axis i's true inertia J splits into a load
+ *   J_l = load_share_i J and a motor J_m = J - J_l (load_share 0: that axis stays rigid) joined by a
+ *   shaft of torque k (q_m - q_l) + d (w_m - w_l). Drive torque and friction act on the motor, the
+ *   load torque on the load, the controller reads the motor (a motor encoder). Integrated by
+ *   semi-implicit Euler with at least 50 substeps per 1/omega_r. Promise: the motor settles as
+ *   above, and the load settles at ref - load / k (the shaft's static twist under the load torque)
+ *   within sse_max.
  * Prints one JSON line with the measured figures; exit 0 only if every promise holds,
  * 1 if one fails, 2 on a usage error.
  */
@@ -51,6 +59,8 @@ static double loss_at = -1.0, loss_duration = 6.0, loss_tol = 1e-3;
 static int loss_axis = 0;
 static double step_at = -1.0, step_torque = 0.0; /* loss run: a load step on the lost axis */
 static double extra_load[N];                     /* added to the plant's load (the step) */
+static double load_share[N], stiffness[N], damping[N]; /* a compliant plant (all zero: rigid) */
+static int compliant = 0;
 
 /* the client's plant (not the spec's simulation section) */
 static const double scale_pattern[2] = {1.25, 0.8};
@@ -109,24 +119,56 @@ static int parse_args(int argc, char **argv) {
         else if (KEY("loss_tol")) loss_tol = atof(v);
         else if (KEY("step_at")) step_at = atof(v);
         else if (KEY("step_torque")) step_torque = atof(v);
+        else if (KEY("load_share")) { if (!parse_list(v, load_share)) return 0; compliant = 1; }
+        else if (KEY("stiffness")) { if (!parse_list(v, stiffness)) return 0; }
+        else if (KEY("damping")) { if (!parse_list(v, damping)) return 0; }
         else return 0;
 #undef KEY
+    }
+    if (compliant) {
+        for (i = 0; i < N; i++)
+            if (load_share[i] < 0 || load_share[i] >= 1 || (load_share[i] > 0 && !(stiffness[i] > 0)) || damping[i] < 0)
+                return 0;
     }
     return got_inertia && got_ref && got_p0;
 }
 
 /* ------------------------------------------------------------------ plant */
 typedef struct {
-    double q[N], w[N];
+    double q[N], w[N];        /* the motor (a rigid axis: the whole axis) */
+    double ql[N], wl[N];      /* the load behind the shaft (a rigid axis: q, w) */
 } plant_t;
 
 static void plant_init(plant_t *p) {
     int i;
-    for (i = 0; i < N; i++) { p->q[i] = 0.0; p->w[i] = 0.0; }
+    for (i = 0; i < N; i++) { p->q[i] = 0.0; p->w[i] = 0.0; p->ql[i] = 0.0; p->wl[i] = 0.0; }
 }
 
 static double true_inertia(int i) { return nominal[i] * scale_pattern[i % 2]; }
 static double load(int i) { return load_pattern[i % 4] + extra_load[i]; }
+static int is_compliant(int i) { return compliant && load_share[i] > 0; }
+
+/* rad/s: the compliant axis's first resonance, sqrt(k / J_m + k / J_l) */
+static double resonance(int i) {
+    const double J = true_inertia(i), Jl = load_share[i] * J;
+    return sqrt(stiffness[i] / (J - Jl) + stiffness[i] / Jl);
+}
+
+/* semi-implicit Euler of the two masses joined by the shaft, torque held */
+static void advance_compliant(plant_t *p, int i, double tau) {
+    const double J = true_inertia(i), Jl = load_share[i] * J, Jm = J - Jl;
+    const int sub = (int)ceil(50.0 * resonance(i) * TS) > SUBSTEPS ? (int)ceil(50.0 * resonance(i) * TS) : SUBSTEPS;
+    const double h = TS / sub;
+    int k;
+    for (k = 0; k < sub; k++) {
+        const double fr = VISCOUS * p->w[i] + COULOMB * tanh(p->w[i] / TANH_W);
+        const double shaft = stiffness[i] * (p->q[i] - p->ql[i]) + damping[i] * (p->w[i] - p->wl[i]);
+        p->w[i] += h * (tau - fr - shaft) / Jm;
+        p->wl[i] += h * (shaft - load(i)) / Jl;
+        p->q[i] += h * p->w[i];
+        p->ql[i] += h * p->wl[i];
+    }
+}
 
 /* semi-implicit Euler, SUBSTEPS per sample, torque held */
 static void plant_advance(plant_t *p, const real_t tau[N]) {
@@ -134,19 +176,25 @@ static void plant_advance(plant_t *p, const real_t tau[N]) {
     int i, k;
     for (i = 0; i < N; i++) {
         const double J = true_inertia(i);
+        if (is_compliant(i)) {
+            advance_compliant(p, i, (double)tau[i]);
+            continue;
+        }
         for (k = 0; k < SUBSTEPS; k++) {
             const double w = p->w[i];
             const double fr = VISCOUS * w + COULOMB * tanh(w / TANH_W);
             p->w[i] = w + h * ((double)tau[i] - fr - load(i)) / J;
             p->q[i] += h * p->w[i];
         }
+        p->ql[i] = p->q[i];
+        p->wl[i] = p->w[i];
     }
 }
 
 static int plant_finite(const plant_t *p) {
     int i;
     for (i = 0; i < N; i++)
-        if (!isfinite(p->q[i]) || !isfinite(p->w[i])) return 0;
+        if (!isfinite(p->q[i]) || !isfinite(p->w[i]) || !isfinite(p->ql[i]) || !isfinite(p->wl[i])) return 0;
     return 1;
 }
 
@@ -172,6 +220,8 @@ typedef struct {
     double tail_sync;        /* max over the tail of max_k e_k - min_k e_k */
     double peak_after_loss;  /* max |e_k| over all axes after the loss event */
     double tau_after_loss;   /* max |tau_k| over all axes after the loss event */
+    double load_tail_err[N]; /* compliant: max |q_l - (ref - load / k)| over the last `window` s */
+    double max_twist[N];     /* compliant: max |q_m - q_l| over the run */
 } run_t;
 
 static void run(double dur, double at, int axis, double sat, double storque, run_t *r) {
@@ -204,6 +254,14 @@ static void run(double dur, double at, int axis, double sat, double storque, run
                 if (e < emin) emin = e;
             }
             if (emax - emin > r->tail_sync || !isfinite(emax - emin)) r->tail_sync = emax - emin;
+            for (i = 0; i < N; i++) {
+                const double el = is_compliant(i) ? fabs(p.ql[i] - (ref[i] - load(i) / stiffness[i])) : 0.0;
+                if (el > r->load_tail_err[i] || !isfinite(el)) r->load_tail_err[i] = el;
+            }
+        }
+        for (i = 0; i < N; i++) {
+            const double twist = fabs(p.q[i] - p.ql[i]);
+            if (twist > r->max_twist[i] || !isfinite(twist)) r->max_twist[i] = twist;
         }
         if (k_loss >= 0 && k >= k_loss) {
             for (i = 0; i < N; i++) {
@@ -431,6 +489,12 @@ int main(int argc, char **argv) {
         }
     }
     if (conv.limit_violations) { sprintf(buf, "%ld torque-limit violations", conv.limit_violations); fail(buf); }
+    for (i = 0; i < N; i++) {
+        if (is_compliant(i) && !(conv.load_tail_err[i] < sse_max)) {
+            sprintf(buf, "axis %d load settled %.3g from ref - load / k, >= %.3g", i, conv.load_tail_err[i], sse_max);
+            fail(buf);
+        }
+    }
 
     /* 2. losing one axis's tracking controller */
     if (do_loss) {
@@ -468,6 +532,17 @@ int main(int argc, char **argv) {
     jarr("p_part", p0, N, 1);
     if (has_spike) jarr("spike_if_not_bumpless", spike, N, 1);
     jarr("first10_max_abs_tau", conv.first10_max, N, 1);
+    if (compliant) {
+        double wr[N];
+        for (i = 0; i < N; i++) wr[i] = is_compliant(i) ? resonance(i) / (2.0 * 3.141592653589793) : 0.0;
+        printf("\"compliant\": {");
+        jarr("resonance_hz", wr, N, 1);
+        jarr("load_tail_error", conv.load_tail_err, N, 1);
+        jarr("max_twist", conv.max_twist, N, 0);
+        printf("}, ");
+    } else {
+        printf("\"compliant\": null, ");
+    }
     if (do_loss) {
         printf("\"loss\": {\"at\": %.17g, \"axis\": %d, \"duration\": %.17g, \"tol\": %.17g, ", loss_at, loss_axis, loss_duration, loss_tol);
         printf("\"load_step_at\": %.17g, \"load_step_torque\": %.17g, ", step_at, step_torque);
