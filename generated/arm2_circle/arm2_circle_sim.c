@@ -9,7 +9,8 @@
  * Usage: arm2_circle_sim OUT.csv [PLANT]   writes one row every 8 samples (t, ref, q, dq,
  * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
  * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
- * (computed at every sample) to stdout.
+ * (computed at every sample) to stdout. OUT.csv "-" writes the rows to stdout instead (and no summary);
+ * "--no-trace" writes no rows.
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
  * inertia[N] viscous[N] coulomb[N] load[N] step_torque[N] spring (true values, SI units); "-"
  * keeps the spec's. AXIS STEP, optional, replace the spec's events by the loss of that axis's
@@ -196,7 +197,7 @@ int main(int argc, char **argv)
     struct broken broken;
     memset(&broken, 0, sizeof broken);
     if (argc != 2 && argc != 3 && argc != 5) {
-        fprintf(stderr, "usage: %s OUT.csv [PLANT|- [AXIS STEP]]\n", argv[0]);
+        fprintf(stderr, "usage: %s OUT.csv|-|--no-trace [PLANT|- [AXIS STEP]]\n", argv[0]);
         return 2;
     }
     if (argc == 5) {
@@ -227,12 +228,15 @@ int main(int argc, char **argv)
         }
         fclose(in);
     }
-    out = strcmp(argv[1], "-") == 0 ? stdout : fopen(argv[1], "w");
-    if (out == NULL) {
-        perror(argv[1]);
-        return 2;
+    out = NULL;
+    if (strcmp(argv[1], "--no-trace") != 0) {
+        out = strcmp(argv[1], "-") == 0 ? stdout : fopen(argv[1], "w");
+        if (out == NULL) {
+            perror(argv[1]);
+            return 2;
+        }
     }
-    fprintf(out, "t,ref_q1,ref_q2,q_q1,q_q2,dq_q1,dq_q2,tau_q1,tau_q2,status\n");
+    if (out != NULL) fprintf(out, "t,ref_q1,ref_q2,q_q1,q_q2,dq_q1,dq_q2,tau_q1,tau_q2,status\n");
     arm2_circle_init(&ctl);
     for (i = 0; i < N; i++) {
         q[i] = q_initial[i];
@@ -273,7 +277,7 @@ int main(int argc, char **argv)
                 steady_tau[k - STEADY_FROM][i] = tau[i];
             }
         }
-        if (k % RECORD_EVERY == 0 || k == STEPS) {
+        if ((k % RECORD_EVERY == 0 || k == STEPS) && out != NULL) {
             fprintf(out, "%.9g", t);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
@@ -284,7 +288,7 @@ int main(int argc, char **argv)
         rk4(&plant, &broken, t, q, w, tau);
     }
     if (out != stdout) {
-        fclose(out);
+        if (out != NULL) fclose(out);
         printf("{\"steps\": %ld, \"rejected_steps\": %ld, \"max_abs_tau\": [", STEPS + 1, rejected);
         for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", max_tau[i]);
         printf("], \"saturated_fraction\": [");
@@ -302,7 +306,8 @@ int main(int argc, char **argv)
                 status = 0;
             }
         }
-        printf("], \"finite\": %s}\n", status ? "true" : "false");
+        printf("]");
+        printf(", \"finite\": %s}\n", status ? "true" : "false");
     }
     return 0;
 }

@@ -9,7 +9,9 @@
  * Usage: paper4_sync_sim OUT.csv [PLANT]   writes one row every 35 samples (t, ref, q, dq,
  * tau per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
  * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
- * (computed at every sample) to stdout.
+ * (computed at every sample) to stdout. OUT.csv "-" writes the rows to stdout instead (and no summary);
+ * "--no-trace" writes no rows: the summary's "metrics" are the figures of merit that
+ * syncgen/check/metrics.py would find in them (the spec's events only, not with AXIS STEP).
  * PLANT, optional, replaces the spec's plant: a text file of whitespace-separated numbers,
  * inertia[N] viscous[N] coulomb[N] load[N] step_torque[N] spring (true values, SI units); "-"
  * keeps the spec's. AXIS STEP, optional, replace the spec's events by the loss of that axis's
@@ -135,6 +137,147 @@ static void ripple(int i, double *pp, double *rms)
     *rms = sqrt(sq / (double)STEADY_STEPS);
 }
 
+/* The figures of merit of the run (DESIGN.md, "Metrics"), computed here at the recorded samples exactly as
+ * syncgen/check/metrics.py computes them from the trace: at each recorded sample's time as the trace writes it
+ * (9 significant digits, read back), with e = q - ref as the trace's q and ref give it, NaN as numpy treats it
+ * (a NaN makes a maximum NaN, and is outside every band). So a sweep, which reads only these, needs no trace.
+ * Configuration-space modes only (in the task modes the errors are h(q) - ref, computed from the trace). */
+#define SETTLING_BAND 0.02
+#define STEADY_WINDOW 1.0
+static const double window_start = -1.0;    /* s: the first event; negative: no event */
+static const double window_end = -1.0;        /* s: the next cause, or the last sample */
+static const double recovery_band = 0.0001;  /* acceptance.steady_state_error_max; negative: 2% of |e(0)| */
+static const int constant_reference = 1;
+
+struct figures {
+    double t_first, steady_from;         /* the first recorded time; the last second's start, t_last - 1 */
+    double e0[N];                        /* |e_k| at the first recorded sample */
+    double exit_t[N];                    /* settling: the time after the last sample outside the band */
+    int pending[N];                      /* the latest sample was outside the settling band */
+    double steady[N], sync, peak[N];     /* maxima (NaN-propagating) over the last second, the event's window */
+    int in_window;                       /* samples in the window so far */
+    double rec_exit[N], limit[N];        /* recovery: as exit_t, in the window; the band */
+    int rec_pending[N], rec_out[N];
+};
+
+/* the time as the trace writes it: "%.9g", read back */
+static double trace_time(double t)
+{
+    char text[32];
+    snprintf(text, sizeof text, "%.9g", t);
+    return strtod(text, NULL);
+}
+
+/* a JSON number that reads back exactly (17 significant digits), or null for NaN and infinity */
+static void json_exact(const char *sep, double v)
+{
+    if (isfinite(v)) {
+        printf("%s%.17g", sep, v);
+    } else {
+        printf("%snull", sep);
+    }
+}
+
+/* max(a, b), NaN if either is (numpy's maximum) */
+static double nan_max(double a, double b)
+{
+    if (isnan(a) || isnan(b)) {
+        return NAN;
+    }
+    return a > b ? a : b;
+}
+
+static void figures_start(struct figures *f, double t_last)
+{
+    int i;
+    memset(f, 0, sizeof *f);
+    f->steady_from = t_last - STEADY_WINDOW;
+    f->sync = -INFINITY;
+    for (i = 0; i < N; i++) {
+        f->steady[i] = -INFINITY;
+        f->peak[i] = -INFINITY;
+    }
+}
+
+/* one recorded sample: t its trace time, e its errors (row = its index) */
+static void figures_add(struct figures *f, long row, double t, const double e[N])
+{
+    int i;
+    double hi = -INFINITY, lo = INFINITY;
+    int nan_row = 0;
+    int in_window = window_start >= 0.0 && t >= window_start && t <= window_end;
+    for (i = 0; i < N; i++) {
+        const double ek = fabs(e[i]);
+        if (row == 0) {
+            f->t_first = t;
+            f->e0[i] = ek;
+            f->exit_t[i] = t;
+            f->limit[i] = recovery_band >= 0.0 ? recovery_band : SETTLING_BAND * ek;
+        }
+        if (f->pending[i]) {
+            f->exit_t[i] = t;
+            f->pending[i] = 0;
+        }
+        if (!(ek <= SETTLING_BAND * f->e0[i])) {
+            f->pending[i] = 1;
+        }
+        if (t >= f->steady_from) {
+            f->steady[i] = nan_max(f->steady[i], ek);
+        }
+        if (in_window) {
+            if (f->in_window == 0) {
+                f->rec_exit[i] = t;
+            }
+            f->peak[i] = nan_max(f->peak[i], ek);
+            if (f->rec_pending[i]) {
+                f->rec_exit[i] = t;
+                f->rec_pending[i] = 0;
+            }
+            if (!(ek <= f->limit[i])) {
+                f->rec_pending[i] = 1;
+                f->rec_out[i] = 1;
+            }
+        }
+        nan_row |= isnan(e[i]);
+        hi = e[i] > hi ? e[i] : hi;
+        lo = e[i] < lo ? e[i] : lo;
+    }
+    if (in_window) {
+        f->in_window++;
+    }
+    if (t >= f->steady_from) {
+        f->sync = nan_max(f->sync, nan_row ? NAN : hi - lo);
+    }
+}
+
+/* the figures as JSON: "metrics": {"settling_time": [...], ...}, null where metrics.py gives None */
+static void figures_print(const struct figures *f)
+{
+    int i;
+    printf(", \"metrics\": {\"settling_time\": [");
+    for (i = 0; i < N; i++) {
+        const int defined = constant_reference && f->e0[i] > 0.0 && f->e0[i] < INFINITY && !f->pending[i];
+        json_exact(i ? ", " : "", defined ? f->exit_t[i] : NAN);
+    }
+    printf("], \"steady_state_error\": [");
+    for (i = 0; i < N; i++) json_exact(i ? ", " : "", f->steady[i]);
+    printf("], \"sync_error\": ");
+    json_exact("", f->sync);
+    printf(", \"peak_error\": [");
+    for (i = 0; i < N; i++) json_exact(i ? ", " : "", f->in_window ? f->peak[i] : NAN);
+    printf("], \"recovery_time\": [");
+    for (i = 0; i < N; i++) {
+        double v = NAN;
+        if (f->in_window && f->limit[i] > 0.0) {
+            v = !f->rec_out[i] ? 0.0 : (f->rec_pending[i] ? NAN : f->rec_exit[i] - window_start);
+            v = v < 0.0 ? 0.0 : v;
+        }
+        json_exact(i ? ", " : "", v);
+    }
+    printf("], \"window_samples\": %d, \"recovery_band\": [", f->in_window);
+    for (i = 0; i < N; i++) json_exact(i ? ", " : "", window_start >= 0.0 ? f->limit[i] : NAN);
+    printf("]}");
+}
 static void deriv(const struct plant *p, const struct broken *b, double t, const double q[N], const double w[N],
                   const double tau[N], double dq[N], double dw[N])
 {
@@ -192,11 +335,13 @@ int main(int argc, char **argv)
     int next_event = 0, lose_axis = -1;
     long lose_step = -1;
     FILE *out;
+    struct figures fig;
+    long rows = 0;
     struct plant plant = spec_plant;
     struct broken broken;
     memset(&broken, 0, sizeof broken);
     if (argc != 2 && argc != 3 && argc != 5) {
-        fprintf(stderr, "usage: %s OUT.csv [PLANT|- [AXIS STEP]]\n", argv[0]);
+        fprintf(stderr, "usage: %s OUT.csv|-|--no-trace [PLANT|- [AXIS STEP]]\n", argv[0]);
         return 2;
     }
     if (argc == 5) {
@@ -227,12 +372,16 @@ int main(int argc, char **argv)
         }
         fclose(in);
     }
-    out = strcmp(argv[1], "-") == 0 ? stdout : fopen(argv[1], "w");
-    if (out == NULL) {
-        perror(argv[1]);
-        return 2;
+    out = NULL;
+    if (strcmp(argv[1], "--no-trace") != 0) {
+        out = strcmp(argv[1], "-") == 0 ? stdout : fopen(argv[1], "w");
+        if (out == NULL) {
+            perror(argv[1]);
+            return 2;
+        }
     }
-    fprintf(out, "t,ref_q1,ref_q2,ref_q3,ref_q4,q_q1,q_q2,q_q3,q_q4,dq_q1,dq_q2,dq_q3,dq_q4,tau_q1,tau_q2,tau_q3,tau_q4,status\n");
+    figures_start(&fig, trace_time((double)STEPS * TS));
+    if (out != NULL) fprintf(out, "t,ref_q1,ref_q2,ref_q3,ref_q4,q_q1,q_q2,q_q3,q_q4,dq_q1,dq_q2,dq_q3,dq_q4,tau_q1,tau_q2,tau_q3,tau_q4,status\n");
     paper4_sync_init(&ctl);
     for (i = 0; i < N; i++) {
         q[i] = q_initial[i];
@@ -273,7 +422,7 @@ int main(int argc, char **argv)
                 steady_tau[k - STEADY_FROM][i] = tau[i];
             }
         }
-        if (k % RECORD_EVERY == 0 || k == STEPS) {
+        if ((k % RECORD_EVERY == 0 || k == STEPS) && out != NULL) {
             fprintf(out, "%.9g", t);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
@@ -281,10 +430,15 @@ int main(int argc, char **argv)
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
             fprintf(out, ",%d\n", status);
         }
+        if (k % RECORD_EVERY == 0 || k == STEPS) {
+            double e[N];
+            for (i = 0; i < N; i++) e[i] = q[i] - (double)cref[i];
+            figures_add(&fig, rows++, trace_time(t), e);
+        }
         rk4(&plant, &broken, t, q, w, tau);
     }
     if (out != stdout) {
-        fclose(out);
+        if (out != NULL) fclose(out);
         printf("{\"steps\": %ld, \"rejected_steps\": %ld, \"max_abs_tau\": [", STEPS + 1, rejected);
         for (i = 0; i < N; i++) printf("%s%.9g", i ? ", " : "", max_tau[i]);
         printf("], \"saturated_fraction\": [");
@@ -302,7 +456,11 @@ int main(int argc, char **argv)
                 status = 0;
             }
         }
-        printf("], \"finite\": %s}\n", status ? "true" : "false");
+        printf("]");
+        if (lose_axis < 0) {
+            figures_print(&fig);   /* the spec's events: the window of metrics_window */
+        }
+        printf(", \"finite\": %s}\n", status ? "true" : "false");
     }
     return 0;
 }

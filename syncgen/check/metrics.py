@@ -225,3 +225,28 @@ def compute(t: np.ndarray, e: np.ndarray, names: list[str], constant_reference: 
         figures = tuple(float(np.max(s[:, j])) for j in range(s.shape[1]))
     return Metrics(axes, float(np.max(figures)) if figures else None, tuple(float(v) for v in max_abs_tau), sync,
                    figures, coordinates is not None, tuple(effort_units), window)
+
+
+def _number(v) -> float:
+    """A figure the simulation printed: null is what numpy would have made NaN."""
+    return math.nan if v is None else float(v)
+
+
+def from_simulation(fig: dict, names: list[str], max_abs_tau, window: Window | None, units=None,
+                    effort_units=()) -> Metrics:
+    """The Metrics of a run from the figures the simulation computed itself (its summary's "metrics",
+    templates/sim_metrics.c.j2): what `compute` gives from the trace of the same run (configuration-space
+    modes; the sync error is the spread). `window`: the spec's first event's, as the simulation resolved it."""
+    units = list(units) if units is not None else [""] * len(names)
+    axes = []
+    for k, name in enumerate(names):
+        peak = recovery = limit = None
+        if window is not None:
+            limit = _number(fig["recovery_band"][k])
+            if fig["window_samples"]:
+                peak, recovery = _number(fig["peak_error"][k]), fig["recovery_time"][k]
+        axes.append(AxisMetrics(name, fig["settling_time"][k], _number(fig["steady_state_error"][k]), peak,
+                                recovery, unit=units[k], coordinate=name, recovery_band=limit))
+    sync = _number(fig["sync_error"])
+    return Metrics(tuple(axes), sync, tuple(float(v) for v in max_abs_tau), spread_sync(units), (sync,), False,
+                   tuple(effort_units), window)

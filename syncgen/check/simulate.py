@@ -14,7 +14,7 @@ import numpy as np
 
 from ..synthesis.law import Design
 from ..spec.model import Spec
-from ..emit import codegen
+from ..emit import codegen, simmetrics
 from ..errors import EnvironmentProblem
 from ..toolchain.cc import PORTABLE, STRICT, compile_c
 from . import metrics, supervision
@@ -78,18 +78,20 @@ def plant_values(d: Design) -> dict[str, list[float]]:
 
 
 def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, float] | None = None,
-            tag: str = "") -> SimResult:
+            tag: str = "", trace: bool = True) -> SimResult:
     """Run a compiled simulation. `plant` replaces the spec's plant (keys of plant_values);
-    `loss` = (axis, time) replaces the spec's events by the loss of that axis's tracking controller."""
+    `loss` = (axis, time) replaces the spec's events by the loss of that axis's tracking controller.
+    `trace` False (the spec's events, configuration-space modes: `traceless`): no CSV is written, and the
+    metrics are the ones the simulation computed itself, equal to those of the trace (sim_metrics.c.j2)."""
+    if not trace:
+        if loss is not None or not traceless(d):
+            raise ValueError("a run without a trace: the spec's events in a configuration-space mode only")
+        return _run_traceless(d, exe, plant, tag)
     csv_path = exe.parent / f"{exe.name}{tag}.csv"
     args = [str(exe), str(csv_path)]
     if plant is not None or loss is not None:
         if plant is not None:
-            plant_path = exe.parent / f"{exe.name}{tag}.plant"
-            values = [v for key in ("inertia", "viscous", "coulomb", "load", "step_torque", "spring")
-                      for v in plant[key]]
-            plant_path.write_text(" ".join(repr(float(v)) for v in values) + "\n")
-            args.append(str(plant_path))
+            args.append(str(_plant_file(d, exe, plant, tag)))
         else:
             args.append("-")
         if loss is not None:
@@ -112,6 +114,31 @@ def run_sim(d: Design, exe: Path, plant: dict | None = None, loss: tuple[int, fl
                         coordinates=names if task else None, effort_units=[ax.effort_unit for ax in d.spec.axes],
                         window_end=window.end if window else None, ended_by=window.until if window else None)
     return SimResult(trace, summary, m, text)
+
+
+def traceless(d: Design) -> bool:
+    """Whether the simulation computes its metrics itself (the configuration-space modes)."""
+    return not d.is_task
+
+
+def _plant_file(d: Design, exe: Path, plant: dict, tag: str) -> Path:
+    plant_path = exe.parent / f"{exe.name}{tag}.plant"
+    values = [v for key in ("inertia", "viscous", "coulomb", "load", "step_torque", "spring") for v in plant[key]]
+    plant_path.write_text(" ".join(repr(float(v)) for v in values) + "\n")
+    return plant_path
+
+
+def _run_traceless(d: Design, exe: Path, plant: dict | None, tag: str) -> SimResult:
+    args = [str(exe), "--no-trace"] + ([str(_plant_file(d, exe, plant, tag))] if plant is not None else [])
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=3600)
+    if proc.returncode != 0:
+        raise RuntimeError(f"the validation simulation failed ({proc.returncode}): {proc.stderr}")
+    summary = json.loads(proc.stdout.strip().splitlines()[-1])
+    names, units = coordinates(d.spec)
+    window = event_window(d.spec, None, simmetrics.last_time(d.spec))
+    m = metrics.from_simulation(summary["metrics"], names, summary["max_abs_tau"], window, units=units,
+                                effort_units=[ax.effort_unit for ax in d.spec.axes])
+    return SimResult(None, summary, m, "")
 
 
 def event_window(spec: Spec, loss: tuple[int, float] | None = None, end: float | None = None):

@@ -34,7 +34,7 @@ from ..spec.sensors import default_velocity_error
 from ..synthesis.law import Design, design
 from ..spec.model import Spec
 from . import supervision
-from .simulate import plant_values, run_sim
+from .simulate import plant_values, run_sim, traceless
 
 PER_AXIS = ("inertia_scale", "viscous", "coulomb", "load", "step_torque")
 
@@ -188,7 +188,7 @@ def evaluate(spec: Spec, items, exe: Path | None, cc: str | None = None) -> list
             s, figures = run_point(spec, plant, gains, cc=cc, tag=f".sweep{i}")
         else:
             d = design_of(spec)
-            s, figures = score(d, run_sim(d, exe, plant=_to_sim(d, plant), tag=f".sweep{i}"))
+            s, figures = score(d, run_sim(d, exe, plant=_to_sim(d, plant), tag=f".sweep{i}", trace=not traceless(d)))
         out.append((i, s, figures, time.perf_counter() - t0))
     return out
 

@@ -26,7 +26,7 @@ from ..spec.model import Spec
 from ..synthesis.law import Design
 from ..toolchain.cc import CompileError
 from . import sweep as _sweep
-from .simulate import compile_sim, run_sim
+from .simulate import compile_sim, run_sim, traceless
 
 
 def run_point(spec: Spec, plant: dict, gains: dict, cc: str | None = None, tag: str = "") -> tuple[float, dict]:
@@ -36,7 +36,7 @@ def run_point(spec: Spec, plant: dict, gains: dict, cc: str | None = None, tag: 
         d = _sweep.design_of(point)
         with tempfile.TemporaryDirectory(prefix="syncgen-point-") as tmp:
             exe = compile_sim(d, Path(tmp), cc=cc)
-            return _sweep.score(d, run_sim(d, exe, plant=_sweep._to_sim(d, plant), tag=tag))
+            return _sweep.score(d, run_sim(d, exe, plant=_sweep._to_sim(d, plant), tag=tag, trace=not traceless(d)))
     except CompileError as exc:
         return float("inf"), {"error": f"does not compile: {exc.output[:300]}"}
     except SyncgenError as exc:          # the design refuses the point (a singular Omega, ...)

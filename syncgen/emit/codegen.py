@@ -20,7 +20,7 @@ import jinja2
 from ..errors import SpecError
 from ..spec.model import STEADY_WINDOW, Mode
 from ..version import __version__
-from . import docs
+from . import docs, simmetrics
 from .ctext import comment_text, real_literal
 from .identity import generation_id, meaning_sha256
 from .output import MANIFEST
@@ -157,6 +157,7 @@ def _context(d: Design) -> dict:
         "sim_counts_per_unit": _join(spec.sensors.counts_per_unit) if est else "",
         "sim_counter_mask": ", ".join(f"0x{(1 << b) - 1:X}UL" for b in spec.sensors.counter_bits) if est else "",
         "sim_direction": ", ".join(f"{d:d}.0" for d in spec.sensors.direction) if est else "",
+        **simmetrics.context(spec),
     }
 
 
