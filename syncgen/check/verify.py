@@ -21,6 +21,7 @@ from ..synthesis.law import COND_WARN, Design, design
 from ..emit import codegen
 from ..spec.model import STEADY_WINDOW, TASK_MODES, Law, Mode, Spec
 from ..toolchain.cc import CompileError, find_cc
+from .dynamicscheck import dynamics_checks
 from . import certify, metrics, sweep as _sweep
 from .equivalence import equivalence as _equivalence
 from . import margins as _margins
@@ -355,7 +356,8 @@ def verify(spec: Spec, sweep: int = 0, cc: str | None = None, seed: int | None =
         checks.append(Check("compile.strict_c99", "clean", "no warning", True, "",
                             f"{cc} -std=c99 -Wall -Wextra -Wpedantic -Werror"))
         checks += _equivalence(d, tmp)
-        checks += _simulated(d, run_sim(d, exe))
+        nominal = run_sim(d, exe)
+        checks += _simulated(d, nominal) + dynamics_checks(d, nominal, cc=cc)
         checks += _fault_tolerance(d, exe)
         if sweep:
             checks += _sweep_checks(d, exe, sweep, seed, progress, scheduler, cc)

@@ -2,7 +2,8 @@
 
 Owns: the YAML loader with line numbers and strict scalars (`yamlload`), checked values at YAML
 paths (`reader`), the format's controller part (`loader`) with the `task` section (`task`) and the
-coupling matrices (`matrix`), its `simulation` and `acceptance` sections (`scenario`), the names a
+coupling matrices (`matrix`), its `simulation` and `acceptance` sections (`scenario`) with the validation
+plant's rigid-body dynamics (`dynamics`), the names a
 spec may not take (`names`), the frozen data model (`model`), the JSON Schema (`schema`) and its
 short messages (`schemamsg`).
 May import: `syncgen.errors` and PyYAML, jsonschema; nothing of the other stages.

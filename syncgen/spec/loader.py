@@ -34,6 +34,7 @@ from .sensors import read_sensors
 from .supervision import read_supervision
 from .schemamsg import schema_message
 from .task import read_task
+from .dynamics import check_plant_keys, read_dynamics
 from .yamlload import MAX_BYTES, load_yaml
 
 __all__ = ["FORMAT_VERSION", "MAX_AXES", "load", "loads", "named_matrix", "schema_problem",
@@ -201,6 +202,7 @@ def _read_spec(ctx: Ctx, tree, sha: str) -> Spec:
         centre = tuple(0.0 if math.isinf(lo) else (lo + hi) / 2 for lo, hi in task.domain)
         simulation = dataclasses.replace(simulation, initial_position=centre)
 
+    simulation = _with_dynamics(ctx, top.get("simulation", {}) or {}, simulation, axes, task)
     acceptance = read_acceptance(ctx, top.get("acceptance", {}), simulation, axes, task is not None, real,
                                  sensors, synchronizes=coupling.mode is not Mode.TASK,
                                  redundant=coupling.mode is Mode.COUPLED_CONTROL, supervision=supervision)
@@ -325,3 +327,16 @@ def _check_difference_units(ctx: Ctx, coupling: Coupling, task: Task) -> None:
                               for k, v in enumerate(row) if v != 0)
             raise ctx.error("task.coordinates", f"row {j} of coupling.matrix is a difference of {names}: "
                             "task coordinates of different units; synchronize only coordinates of one unit")
+
+
+def _with_dynamics(ctx: Ctx, raw_sim, simulation, axes, task):
+    """`simulation.plant.dynamics` (spec/dynamics.py): read with the axes and the task, into the Plant."""
+    plant = raw_sim.get("plant") if isinstance(raw_sim, dict) else None
+    if not isinstance(plant, dict) or plant.get("dynamics") is None:
+        return simulation
+    dyn = read_dynamics(ctx, plant["dynamics"], axes, task)
+    if simulation.plant.any_compliant:
+        raise ctx.error("simulation.plant.dynamics", "not with compliant drives (simulation.plant.load_inertia): "
+                                                     "the rigid-body model is the links' alone; use one or the other")
+    check_plant_keys(ctx, plant, raw_sim.get("uncertainty"), dyn)
+    return dataclasses.replace(simulation, plant=dataclasses.replace(simulation.plant, dynamics=dyn))

@@ -9,6 +9,10 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from .dynamics import Dynamics
 
 
 class Mode(str, enum.Enum):
@@ -114,6 +118,7 @@ class Plant:
     coupling_stiffness: float
     load: tuple[float, ...]
     step_disturbance: StepDisturbance | None
+    dynamics: Dynamics | None = None   # simulation.plant.dynamics: M(q), V(q) (spec/dynamics.py)
     # compliant (two-mass) drives, per axis, reflected to the axis's position unit (docs/spec.md): of the true
     # inertia a s, load_inertia sits behind a transmission of this stiffness and damping; 0: a rigid axis.
     # Empty tuples (a Plant built in code): every axis rigid.

@@ -6,6 +6,8 @@ cannot say (matrix dimensions against the number of axes, regularity, keys per m
 
 from __future__ import annotations
 
+from .dynamics import SCHEMA as DYNAMICS_SCHEMA
+
 POSITIVE = {"type": "number", "exclusiveMinimum": 0}
 NONNEGATIVE = {"type": "number", "minimum": 0}
 NUMBER = {"type": "number"}
@@ -165,6 +167,7 @@ SCHEMA: dict = {
                    for k in ("inertia_scale", "viscous", "coulomb", "coupling_stiffness", "load", "step_torque")},
                 "seed": {"type": "integer", "minimum": 0}}},
             "plant": {"type": "object", "additionalProperties": False, "properties": {
+                "dynamics": DYNAMICS_SCHEMA,
                 "inertia_scale": _per_axis(POSITIVE, "true / nominal inertia"),
                 "viscous": _per_axis(NONNEGATIVE, "N m s/rad"),
                 "coulomb": _per_axis(NONNEGATIVE, "N m"),

@@ -35,6 +35,7 @@ import numpy as np
 from ..emit.ctext import ConstantRangeError
 from ..errors import SpecError
 from ..spec.model import Loop, Mode, Spec, TASK_MODES
+from . import dynamics as _dynamics
 from . import cemit, estimator, psi, structure, supervisor, taskspace
 from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
 
@@ -80,6 +81,7 @@ class Design:
     supervisor_kernel: cemit.Kernel | None = field(repr=False, default=None)     # its C; and supervisor.compose's
     supervised: ca.Function | None = field(repr=False, default=None)             # step and step_counts with it
     supervised_counts: ca.Function | None = field(repr=False, default=None)
+    dynamics: _dynamics.DynamicsDesign | None = field(repr=False, default=None)   # simulation.plant.dynamics
 
     @property
     def is_task(self) -> bool:
@@ -388,5 +390,6 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
                   reenable_block="tracking" if main_name == "tracking" and not task else None, step=step,
                   kernel=kernel, gains=gains, h=h_fun, task_check=err.task_check,
                   operating_point=err.operating_point, supervisor=sup, supervisor_kernel=sup_kernel,
-                  supervised=supervised, supervised_counts=supervised_counts)
+                  supervised=supervised, supervised_counts=supervised_counts,
+                  dynamics=_dynamics.from_spec(spec, grid=check_domain))
 
