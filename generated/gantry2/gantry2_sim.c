@@ -7,8 +7,8 @@
  *                   - load_k - step_k(t)
  * with a_k the nominal inertia, s_k the inertia scale; the plant starts at rest at q = q_initial.
  * Usage: gantry2_sim OUT.csv [PLANT]   writes one row every 8 samples (t, ref, q, dq,
- * tau, the controller's velocity estimate dq_est per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
- * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
+ * tau, the controller's velocity estimate dq_est per axis, status; ref, q and dq with 17 significant digits, which round-trip
+ * exactly, so errors q - ref and sigma = C e_z + de_z computed from the file are the simulation's own) and prints a one-line JSON summary
  * (computed at every sample) to stdout. OUT.csv "-" writes the rows to stdout instead (and no summary);
  * "--no-trace" writes no rows: the summary's "metrics" are the figures of merit that
  * syncgen/check/metrics.py would find in them (the spec's events only, not with AXIS STEP).
@@ -466,7 +466,7 @@ int main(int argc, char **argv)
             fprintf(out, "%.9g", t);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.17g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", (double)ctl.velocity[i]);
             fprintf(out, ",%d\n", status);

@@ -10,8 +10,8 @@
  * transmission untwisted, and q, dq (the CSV's and the controller's) are the encoder's side. The CSV's
  * last columns before status, q_load per axis, hold the load side's position.
  * Usage: paper4_geared_sim OUT.csv [PLANT]   writes one row every 35 samples (t, ref, q, dq,
- * tau, the controller's velocity estimate dq_est per axis, status; ref and q with 17 significant digits, which round-trip exactly, so errors
- * q - ref computed from the file are the simulation's own) and prints a one-line JSON summary
+ * tau, the controller's velocity estimate dq_est per axis, status; ref, q and dq with 17 significant digits, which round-trip
+ * exactly, so errors q - ref and sigma = C e_z + de_z computed from the file are the simulation's own) and prints a one-line JSON summary
  * (computed at every sample) to stdout. OUT.csv "-" writes the rows to stdout instead (and no summary);
  * "--no-trace" writes no rows: the summary's "metrics" are the figures of merit that
  * syncgen/check/metrics.py would find in them (the spec's events only, not with AXIS STEP).
@@ -513,7 +513,7 @@ int main(int argc, char **argv)
             fprintf(out, "%.9g", t);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.9g", w[i]);
+            for (i = 0; i < N; i++) fprintf(out, ",%.17g", w[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.9g", (double)ctl.velocity[i]);
             for (i = 0; i < N; i++) fprintf(out, ",%.17g", x[2 * N + i]);

@@ -156,9 +156,7 @@ def _context(d: Design) -> dict:
         "events": events, "first_fault_step": first_fault,
         "sim_counts_per_unit": _join(spec.sensors.counts_per_unit) if est else "",
         "sim_counter_mask": ", ".join(f"0x{(1 << b) - 1:X}UL" for b in spec.sensors.counter_bits) if est else "",
-        "dynamics": d.dynamics.kernel.body if d.dynamics else False,
-        "dynamics_operations": d.dynamics.kernel.operations if d.dynamics else 0,
-        "dynamics_calls": d.dynamics.kernel.calls if d.dynamics else 0,
+        "dynamics": d.dynamics.kernel if d.dynamics else False,     # its body, operations and calls
         "sim_direction": ", ".join(f"{d:d}.0" for d in spec.sensors.direction) if est else "",
         **simmetrics.context(spec),
     }

@@ -262,5 +262,4 @@ def sim_context(dd: DynamicsDesign | None) -> dict:
     """The keys templates/sim_dynamics.c.j2 reads (and sim.c.j2's `{% if dynamics %}`)."""
     if dd is None:
         return {"dynamics": False}
-    return {"dynamics": dd.kernel.body, "dynamics_operations": dd.kernel.operations,
-            "dynamics_calls": dd.kernel.calls}
+    return {"dynamics": dd.kernel}        # as emit/codegen.py gives it: body, operations and calls
