@@ -31,7 +31,7 @@ import numpy as np
 
 from ..errors import SpecError
 from ..spec.dynamics import PATH, Dynamics
-from . import cemit, expr
+from . import cemit, expr, taskspace
 
 GRID_POINTS = 20000
 PD_RATIO = 1e-12       # smallest eigenvalue / largest at or below this: M is not (numerically) positive definite
@@ -163,22 +163,9 @@ def _ratio(mfun: ca.Function, point: np.ndarray) -> tuple[float, float]:
 
 def _refine(mfun: ca.Function, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, steps: int = 60):
     """Pattern search for the smallest eigenvalue ratio near q0 inside the box."""
-    best, (value, eig) = q0.copy(), _ratio(mfun, q0)
-    step = (hi - lo) / 8
-    for _ in range(steps):
-        moved = False
-        for k in range(len(q0)):
-            for sign in (1.0, -1.0):
-                trial = best.copy()
-                trial[k] = min(hi[k], max(lo[k], trial[k] + sign * step[k]))
-                v, e = _ratio(mfun, trial)
-                if v < value:
-                    best, value, eig, moved = trial, v, e, True
-        if not moved:
-            step = step / 2
-        if value <= PD_RATIO or np.all(step < 1e-12 * np.maximum(1.0, np.abs(best))):
-            break
-    return best, value, eig
+    best, value = taskspace.pattern_search(lambda q: _ratio(mfun, q)[0], q0, lo, hi, steps,
+                                           lambda v: v <= PD_RATIO)
+    return best, value, _ratio(mfun, best)[1]
 
 
 def _not_pd(names, point, eig_min: float, eig_max: float, between: bool) -> str:

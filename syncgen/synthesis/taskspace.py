@@ -73,7 +73,14 @@ def _refine(jfun: ca.Function, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, s
     def r(q):
         J = np.array(jfun(q))
         return float(_ratio_numeric(J[None])[0]) if np.all(np.isfinite(J)) else 0.0
-    best, value = q0.copy(), r(q0)
+    return pattern_search(r, q0, lo, hi, steps, lambda v: v == 0.0)
+
+
+def pattern_search(value_of, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, steps: int = 60,
+                   low_enough=lambda v: False) -> tuple:
+    """(point, value): a compass search for the smallest `value_of(q)` from q0 inside the box [lo, hi], steps of
+    1/8 of the box halved whenever no axis move improves, until `low_enough(value)` or the step is at rounding."""
+    best, value = q0.copy(), value_of(q0)
     step = (hi - lo) / 8
     for _ in range(steps):
         moved = False
@@ -81,12 +88,12 @@ def _refine(jfun: ca.Function, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, s
             for sign in (1.0, -1.0):
                 trial = best.copy()
                 trial[k] = min(hi[k], max(lo[k], trial[k] + sign * step[k]))
-                v = r(trial)
+                v = value_of(trial)
                 if v < value:
                     best, value, moved = trial, v, True
         if not moved:
             step = step / 2
-        if value == 0.0 or np.all(step < 1e-12 * np.maximum(1.0, np.abs(best))):
+        if low_enough(value) or np.all(step < 1e-12 * np.maximum(1.0, np.abs(best))):
             break
     return best, value
 
