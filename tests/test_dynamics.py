@@ -432,3 +432,38 @@ def test_the_arm_tracks_with_its_compensation_and_not_without():
     gravity = [float(c.detail.split("gravity g(q) up to ")[1].split()[0]) for name, c in checks.items()
                if name.startswith("dynamics.rejected.")]
     assert max(gravity) > 1.0          # N m: the load the compensation carries is gravity's, a real one
+
+
+def test_the_certificate_analyses_the_arms_linearized_dynamics():
+    """margins.plants gives the arm's rigid-body plant linearized at the operating point: one sample of it from
+    rest, under a small torque on top of the gravity-holding one, is the nonlinear arm's step (RK4, 200
+    substeps) to second order; and verify's certificate and margins are computed on it."""
+    from syncgen.check import margins
+    from syncgen.synthesis.taskspace import operating_point
+    spec = syncgen.load_spec(ROOT / "specs" / "arm2_circle.yaml")
+    plant = dict(margins.plants(spec))["rigid_body"]
+    model = D.build(spec.simulation.plant.dynamics, [ax.name for ax in spec.axes])
+    q0, n, ts = operating_point(spec), spec.n, spec.sample_time
+    _, _, g0 = (np.array(v).ravel() for v in model.function(q0, np.zeros(n)))
+
+    def acc(q, w, tau):
+        M, cdq, g = (np.array(v) for v in model.function(q, w))
+        return np.linalg.solve(M, tau - cdq.ravel() - g.ravel())
+
+    # from rest: a small torque on top of the gravity-holding one, and a small displacement (gravity's stiffness)
+    for dq0, dtau in ((np.zeros(n), np.array([1e-3, 0.0])), (np.zeros(n), np.array([0.0, -1e-3])),
+                      (np.array([1e-4, -2e-4]), np.zeros(n))):
+        q, w, h = q0 + dq0, np.zeros(n), ts / 200
+        for _ in range(200):
+            k1q, k1w = w, acc(q, w, g0 + dtau)
+            k2q, k2w = w + h / 2 * k1w, acc(q + h / 2 * k1q, w + h / 2 * k1w, g0 + dtau)
+            k3q, k3w = w + h / 2 * k2w, acc(q + h / 2 * k2q, w + h / 2 * k2w, g0 + dtau)
+            k4q, k4w = w + h * k3w, acc(q + h * k3q, w + h * k3w, g0 + dtau)
+            q, w = q + h / 6 * (k1q + 2 * k2q + 2 * k3q + k4q), w + h / 6 * (k1w + 2 * k2w + 2 * k3w + k4w)
+        z0 = np.concatenate([dq0, np.zeros(n)])
+        predicted = plant.A @ z0 + plant.B @ dtau
+        moved = np.concatenate([q - q0, w]) - z0
+        np.testing.assert_allclose(moved, predicted - z0, rtol=1e-3, atol=1e-6 * np.max(np.abs(predicted - z0)))
+    K0 = np.array(ca.Function("K", [model.q], [ca.jacobian(model.g, model.q)])(q0))
+    assert np.max(np.abs(K0)) > 1.0        # N m/rad: gravity's stiffness is in it, not only M(q0)
+    np.testing.assert_allclose(plant.A_continuous[n:, :n], -np.linalg.solve(np.array(model.function(q0, np.zeros(n))[0]), K0))

@@ -108,11 +108,12 @@ def plots_of(spec_path) -> int:
 
 
 def plants_of(spec_path) -> list[str]:
-    """The plants the margins are computed at: the nominal, the simulation's when it scales the inertia, and the
-    compliant plant when an axis is a two-mass drive."""
+    """The plants the margins are computed at: the nominal, the simulation's when it scales the inertia, the arm's
+    linearized rigid-body dynamics when the plant has them, and the compliant plant when an axis is a two-mass
+    drive."""
     plant = load(spec_path).simulation.plant
     return (["nominal"] + ["simulated_inertia"] * any(s != 1.0 for s in plant.inertia_scale)
-            + ["compliant"] * plant.any_compliant)
+            + ["rigid_body"] * (plant.dynamics is not None) + ["compliant"] * plant.any_compliant)
 
 
 def _assert_rendered(r, spec_path):
@@ -134,6 +135,7 @@ def _assert_rendered(r, spec_path):
     assert "broken at the plant input" in m["what"] and "acceptance" in m["what"]
     assert ("simulation.plant.inertia_scale" in m["what"]) == ("simulated_inertia" in plants)
     assert ("simulation.plant.load_inertia" in m["what"]) == ("compliant" in plants)
+    assert ("simulation.plant.dynamics" in m["what"]) == ("rigid_body" in plants)
     assert m["notJudged"] == (not judged(load(spec_path)))
 
 

@@ -19,11 +19,28 @@ import dataclasses
 import numpy as np
 
 from ..spec.model import STEADY_WINDOW, Spec
+from ..synthesis import dynamics as _dynamics, taskspace
 from ..synthesis.law import Design, design
+from . import twomass
 from .result import Check
 from .simulate import simulate
 
 OFF_GAIN = 1e-9      # rad/s: an equivalent-control observer this slow keeps its estimate at zero
+
+
+def linearized(spec: Spec) -> twomass.SampledPlant:
+    """The arm's plant linearized about rest at the operating point, M(q0) dq'' + K0 dq = dtau (K0 = dg/dq, the
+    gravity's stiffness), sampled exactly under the held torque: the plant the certificate and the margins
+    analyse besides the nominal diagonal one."""
+    n = spec.n
+    model = _dynamics.build(spec.simulation.plant.dynamics, [ax.name for ax in spec.axes])
+    M0, K0 = _dynamics.linearization(model, taskspace.operating_point(spec))
+    M_inv = np.linalg.inv(M0)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-M_inv @ K0, np.zeros((n, n))]])
+    B = np.vstack([np.zeros((n, n)), M_inv])
+    eye, zero = np.eye(n), np.zeros((n, n))
+    return twomass.sampled_lti(A, B, np.hstack([eye, zero]), np.hstack([zero, eye]), np.vstack([eye, zero]),
+                               ["plant.q"] * n + ["plant.w"] * n, spec.sample_time)
 
 
 def without_dob(spec: Spec) -> Spec:

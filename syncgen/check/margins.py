@@ -5,7 +5,8 @@ the task force), by python-control.
 
 The loop is the certificate's (certify.py): the generated step at rest at the operating point, with every
 observer and the sensors' estimator, around the rigid plant `a s q'' = tau` sampled under a held torque, at
-the nominal inertia (s = 1) and at the simulation's. Breaking it at a direction b of the torque (read back
+the nominal inertia (s = 1) and at the simulation's, and around the plants of `plants` (the compliant drives, an
+arm's linearized rigid-body dynamics) sampled exactly. Breaking it at a direction b of the torque (read back
 along c, c^T b = 1), the plant receives `tau_c + b (u - c^T tau_c)` and the loop's output is `y = c^T tau_c`:
 for axis k, b = c = e_k; for sync component i, b = T^-1 e_i and c = T^T e_i (the i-th component of T tau).
 Closing `u = y` gives back the certificate's loop, which `closure_error` checks on the poles.
@@ -208,10 +209,14 @@ def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_sca
 
 def plants(spec: Spec) -> list[tuple[str, object]]:
     """(label, plant) of the plants the certificate and the margins analyse: the nominal one (None), the
-    simulation's inertia when it differs (its inertia scale), and when some axis is a two-mass drive the compliant
-    plant at the simulation's inertia (a twomass.SampledPlant)."""
+    simulation's inertia when it differs (its inertia scale), with simulation.plant.dynamics the arm linearized at
+    the operating point (dynamicscheck.linearized), and when some axis is a two-mass drive the compliant plant at
+    the simulation's inertia (both twomass.SampledPlant)."""
     scale = spec.simulation.plant.inertia_scale
     out = [("nominal", None)] + ([("simulated_inertia", scale)] if any(v != 1.0 for v in scale) else [])
+    if spec.simulation.plant.dynamics is not None:
+        from .dynamicscheck import linearized
+        out.append(("rigid_body", linearized(spec)))
     return out + ([("compliant", twomass.sampled(spec))] if spec.simulation.plant.any_compliant else [])
 
 

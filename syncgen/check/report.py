@@ -159,7 +159,8 @@ _MARGIN_KINDS = {"bode": "Bode plot of the loop transfer L: |L|, the phase of L,
                          f"|T| = |L/(1+L)| with the Ms = {MS_LIMIT:g} line",
                  "nyquist": f"Nyquist plot of L, with the critical point -1 and the Ms = {MS_LIMIT:g} circle around it"}
 _PLANTS = {"nominal": "nominal inertia", "simulated_inertia": "the simulation's inertia (simulation.plant.inertia_scale)",
-           "compliant": "the compliant plant (simulation.plant.load_inertia, stiffness, damping: two-mass drives)"}
+           "compliant": "the compliant plant (simulation.plant.load_inertia, stiffness, damping: two-mass drives)",
+           "rigid_body": "the arm's rigid-body dynamics (simulation.plant.dynamics) linearized at the operating point"}
 
 
 def png_display_size(png: bytes, dpi: int = REPORT_DPI) -> tuple[int, int]:
@@ -213,6 +214,7 @@ def _margin_facts(spec: Spec, report: Report) -> dict:
             if spec.task is not None else ("T tau", "the torque in the coupling matrix's coordinates"),
             "simulated": "simulated_inertia" in {plant for _, plant in loops},
             "compliant": "compliant" in {plant for _, plant in loops},
+            "rigid_body": "rigid_body" in {plant for _, plant in loops},
             "scale": ", ".join(f"{ax.name} x{s:g}" for ax, s in zip(spec.axes, scale)),
             "thresholds": (f"Ms <= {acc.sensitivity_peak_max:g}, phase margin >= {acc.phase_margin_min:g} deg, "
                            f"gain margin >= {acc.gain_margin_min:g} dB (up and down), "

@@ -111,8 +111,14 @@ def continuous(spec: Spec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 def sampled(spec: Spec) -> SampledPlant:
     """The exact zero-order-hold discretization: expm([[A, B], [0, 0]] Ts) = [[Ad, Bd], [0, I]]."""
     A, B, Cq, Cw, P, labels = continuous(spec)
+    return sampled_lti(A, B, Cq, Cw, P, labels, spec.sample_time)
+
+
+def sampled_lti(A: np.ndarray, B: np.ndarray, Cq: np.ndarray, Cw: np.ndarray, P: np.ndarray, labels, ts: float
+                ) -> SampledPlant:
+    """A continuous LTI plant sampled exactly under the held torque: expm([[A, B], [0, 0]] Ts) = [[Ad, Bd], [0, I]]."""
     nz, n = B.shape
     M = np.zeros((nz + n, nz + n))
     M[:nz, :nz], M[:nz, nz:] = A, B
-    E = scipy.linalg.expm(M * spec.sample_time)
-    return SampledPlant(E[:nz, :nz], E[:nz, nz:], Cq, Cw, P, labels, A, B)
+    E = scipy.linalg.expm(M * ts)
+    return SampledPlant(E[:nz, :nz], E[:nz, nz:], Cq, Cw, P, tuple(labels), A, B)
