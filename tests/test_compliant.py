@@ -293,3 +293,28 @@ def test_a_crossover_past_a_resonance_is_judged_by_its_distance_from_minus_one()
     pm, _, delay = margins.crossover_margins([-3.0], [100.0])      # L 3 deg past -1: 3 deg away from it
     assert pm == pytest.approx(3.0) and delay == pytest.approx(math.radians(357.0) / 100.0)
     assert margins.crossover_margins([], []) == (math.inf, None, math.inf)
+
+
+def test_the_trace_has_the_loads_and_the_positions_plot_their_twist(tmp_path):
+    """The geared rig's trace carries q_load (the CSV's last columns before status): at rest the motor encoder
+    and the load differ by the shaft's static twist, what holds the load (its torque, the step disturbance and
+    the neighbour springs between the loads) over the stiffness; the positions figure gets a second panel with
+    that twist. A rigid spec's trace has no q_load."""
+    from syncgen.check import plots
+    spec = syncgen.load_spec(GEARED)
+    result = simulate(syncgen.design(spec))
+    tr, p = result.trace, spec.simulation.plant
+    assert tr.q_load is not None and tr.q_load.shape == tr.q.shape
+    last = tr.t >= tr.t[-1] - 1.0          # at rest, on average: the encoder's ripple shakes the shaft a little
+    twist = np.mean(tr.q[last] - tr.q_load[last], axis=0)
+    step = np.asarray(p.step_disturbance.torque if p.step_disturbance else np.zeros(spec.n))
+    ql = np.mean(tr.q_load[last], axis=0)
+    springs = p.coupling_stiffness * np.array([sum(ql[k] - ql[j] for j in (k - 1, k + 1) if 0 <= j < spec.n)
+                                               for k in range(spec.n)])
+    np.testing.assert_allclose(twist, (np.asarray(p.load) + step + springs) / np.asarray(p.stiffness), rtol=1e-3,
+                               atol=1e-8)
+    fig = plots._positions(spec, result)
+    assert len(fig.axes) == 2
+    rigid = simulate(syncgen.design(syncgen.load_spec(ROOT / "specs" / "paper4_sync.yaml")))
+    assert rigid.trace.q_load is None
+    assert len(plots._positions(syncgen.load_spec(ROOT / "specs" / "paper4_sync.yaml"), rigid).axes) == 1

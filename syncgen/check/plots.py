@@ -191,7 +191,14 @@ def _positions(spec: Spec, result: SimResult):
     from matplotlib.lines import Line2D
 
     tr, m = result.trace, result.metrics
-    fig, (ax,) = _figure()
+    compliant = [k for k in range(spec.n) if spec.simulation.plant.compliant(k)] if tr.q_load is not None else []
+    fig, axes = _figure(2 if compliant else 1)
+    ax = axes[0]
+    if compliant:      # the transmission's twist: invisible at the scale of the motion
+        for k in compliant:
+            axes[1].plot(tr.t, tr.q[:, k] - tr.q_load[:, k], linewidth=1.0,
+                         label=_with_unit(f"{spec.axes[k].name} q - q_load", spec.axes[k].position_unit))
+        axes[1].set_ylabel("twist: the measured side less the load")
     values = tr.e + tr.ref if m.task else tr.q          # h(q) in the task modes
     for k, a in enumerate(m.axes):
         (line,) = ax.plot(tr.t, values[:, k], linewidth=1.2, label=_with_unit(a.coordinate or a.name, a.unit))
@@ -201,7 +208,7 @@ def _positions(spec: Spec, result: SimResult):
     ax.set_ylabel(f"{what} [{unit}]" if unit else f"{what} (units in the legend)")
     handles, labels = ax.get_legend_handles_labels()
     ref = Line2D([], [], color="0.4", linestyle="--", linewidth=0.9)
-    fig = _finish(fig, [ax], spec, "task coordinates and references" if m.task else "positions q and references")
+    fig = _finish(fig, axes, spec, "task coordinates and references" if m.task else "positions q and references")
     ax.legend(handles + [ref], labels + ["h_ref (dashed)" if m.task else "ref (dashed)"], **_LEGEND)
     return fig
 

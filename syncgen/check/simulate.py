@@ -30,6 +30,7 @@ class Trace:
     status: np.ndarray     # (m,)
     e: np.ndarray          # (m, n): q - ref, or h(q) - h_ref in the task modes
     dq_est: np.ndarray | None = None   # (m, n): the controller's velocity estimate (a sensors build)
+    q_load: np.ndarray | None = None   # (m, n): the load side's position (a spec with a compliant drive)
 
 
 @dataclass(frozen=True)
@@ -51,8 +52,9 @@ def read_csv(text: str, n: int, h=None) -> Trace:
     data = np.loadtxt(lines[1:], delimiter=",", ndmin=2)
     ref, q, dq, tau = (data[:, 1 + i * n:1 + (i + 1) * n] for i in range(4))
     dq_est = data[:, 1 + 4 * n:1 + 5 * n] if ",dq_est_" in lines[0] else None
+    q_load = data[:, -1 - n:-1] if ",q_load_" in lines[0] else None      # the last columns before status
     task = q if h is None else np.array(h.map(q.shape[0])(q.T)).T
-    return Trace(data[:, 0], ref, q, dq, tau, data[:, -1].astype(int), task - ref, dq_est)
+    return Trace(data[:, 0], ref, q, dq, tau, data[:, -1].astype(int), task - ref, dq_est, q_load)
 
 
 def compile_sim(d: Design, workdir: Path, files: dict[str, bytes] | None = None, cc: str | None = None,
