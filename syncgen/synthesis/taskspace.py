@@ -101,7 +101,8 @@ def pattern_search(value_of, q0: np.ndarray, lo: np.ndarray, hi: np.ndarray, ste
 def check_domain(spec: Spec, q: ca.SX, J: ca.SX, hard_limit: float, grid: bool = True) -> TaskCheck:
     """Evaluate J on a grid over the domain and refine around its worst points; raise SpecError at a
     singular configuration. grid=False (a design variant of an already checked spec) evaluates J at
-    the domain's centre only."""
+    the domain's centre only, so the run-time threshold is the centre's regularity, far above the domain's
+    worst: such a design is for the linear analyses (certificate, screening), not to be simulated or built."""
     n = spec.n
     task = spec.task
     names = [ax.name for ax in spec.axes]
