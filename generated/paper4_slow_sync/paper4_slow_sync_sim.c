@@ -422,18 +422,18 @@ int main(int argc, char **argv)
                 steady_tau[k - STEADY_FROM][i] = tau[i];
             }
         }
-        if ((k % RECORD_EVERY == 0 || k == STEPS) && out != NULL) {
-            fprintf(out, "%.9g", t);
-            for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.17g", w[i]);
-            for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
-            fprintf(out, ",%d\n", status);
-        }
         if (k % RECORD_EVERY == 0 || k == STEPS) {
             double e[N];
             for (i = 0; i < N; i++) e[i] = q[i] - (double)cref[i];
             figures_add(&fig, rows++, trace_time(t), e);
+            if (out != NULL) {
+                fprintf(out, "%.9g", t);
+                for (i = 0; i < N; i++) fprintf(out, ",%.17g", (double)cref[i]);
+                for (i = 0; i < N; i++) fprintf(out, ",%.17g", q[i]);
+                for (i = 0; i < N; i++) fprintf(out, ",%.17g", w[i]);
+                for (i = 0; i < N; i++) fprintf(out, ",%.9g", tau[i]);
+                fprintf(out, ",%d\n", status);
+            }
         }
         rk4(&plant, &broken, t, q, w, tau);
     }

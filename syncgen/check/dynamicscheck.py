@@ -15,6 +15,7 @@ acceptance checks judge the run itself)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import numpy as np
 
@@ -28,10 +29,12 @@ from .simulate import simulate
 OFF_GAIN = 1e-9      # rad/s: an equivalent-control observer this slow keeps its estimate at zero
 
 
+@functools.lru_cache(maxsize=8)
 def linearized(spec: Spec) -> twomass.SampledPlant:
     """The arm's plant linearized about rest at the operating point, M(q0) dq'' + K0 dq = dtau (K0 = dg/dq, the
     gravity's stiffness), sampled exactly under the held torque: the plant the certificate and the margins
-    analyse besides the nominal diagonal one."""
+    analyse besides the nominal diagonal one. Once per spec (margins.plants is asked for it by the certificate,
+    the margins, the resonance checks and every candidate tune screens)."""
     n = spec.n
     model = _dynamics.build(spec.simulation.plant.dynamics, [ax.name for ax in spec.axes])
     M0, K0 = _dynamics.linearization(model, taskspace.operating_point(spec))

@@ -15,6 +15,7 @@ load held still by its own inertia) lies below the first resonance omega_r = sqr
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -108,6 +109,7 @@ def continuous(spec: Spec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     return A, B, Cq, Cw, P, tuple(labels)
 
 
+@functools.lru_cache(maxsize=8)
 def sampled(spec: Spec) -> SampledPlant:
     """The exact zero-order-hold discretization: expm([[A, B], [0, 0]] Ts) = [[Ad, Bd], [0, I]]."""
     A, B, Cq, Cw, P, labels = continuous(spec)

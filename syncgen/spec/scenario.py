@@ -109,8 +109,7 @@ def _read_event_kind(ctx: Ctx, e: Map, path: str, at: float, axis: int, sensors:
     return Event(at, axis, fault=fault, torque=torque)
 
 
-def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...], ts: float = 1.0,
-                duration: float = 0.0) -> Plant:
+def _read_plant(ctx: Ctx, value, n: int, inertia: tuple[float, ...], ts: float, duration: float) -> Plant:
     p = Map(ctx, value, "simulation.plant", ("inertia_scale", "dynamics", "viscous", "coulomb", "coupling_stiffness", "load",
                                              "step_disturbance") + COMPLIANCE_KEYS)
     step = None
