@@ -95,10 +95,12 @@ def test_the_error_q_minus_ref_is_formed_first_and_q_enters_nowhere_else():
         body = text[text.index(f"static void {name}__law("):]
         body = body[body.index("{"):body.index("\n}\n")]
         first = next(line for line in body.splitlines() if "=" in line and re.search(r"(?<![\w])q\[", line))
-        assert re.search(r"= q\[0\] - ref\[0\];$", first), f"{name}: q first enters the law in {first.strip()}"
-        uses = re.findall(r"(?<![\w])q\[(\d+)\][^;]*", body)
+        # straight-line code reads q[0], q[1], ...; the loops of many axes (loops.py) q[k]
+        assert re.search(r"= q\[(0|k)\] - ref\[\1\];$", first), f"{name}: q first enters the law in {first.strip()}"
+        uses = re.findall(r"(?<![\w])q\[(\d+|k)\][^;]*", body)
         assert uses and all(re.search(rf"(?<!\w)q\[{k}\] - ref\[{k}\];", body) for k in uses)
-        assert len(re.findall(r"(?<![\w])q\[\d+\]", body)) == len(re.findall(r"(?<![\w])q\[(\d+)\] - ref\[\1\]", body))
+        assert (len(re.findall(r"(?<![\w])q\[(?:\d+|k)\]", body))
+                == len(re.findall(r"(?<![\w])q\[(\d+|k)\] - ref\[\1\]", body)))
         assert "Sterbenz" in text and "formed first" in text
 
 

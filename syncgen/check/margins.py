@@ -33,10 +33,10 @@ from ..synthesis.law import Design
 from . import twomass
 from .certify import closed_loop_matrix, controller, plant_model
 
-RESPONSE_BLOCK = 256    # frequencies per batched solve
 FREQUENCIES = 2000      # log grid points, from OMEGA_LOW_FACTOR x the slowest closed-loop pole to Nyquist
 OMEGA_LOW_FACTOR = 1e-3
 CLOSURE_TOL = 1e-9      # the loop closed again must have the certificate's poles to this backward error
+CLOSURE_AGREE = 1e-12   # matrices this close need no pole-by-pole backward error (closure_error)
 
 
 @dataclass(frozen=True)
@@ -111,12 +111,18 @@ def closure_error(closed: np.ndarray, certificate: np.ndarray) -> float:
     of a matrix that far from M. Unlike the distance between the eigenvalues it stays at rounding for the
     repeated poles of identical axes, where a pole moves by the square root of a perturbation. On the
     examples a loop closed with the wrong sign gives 1e-4 to 1e-2, a loop gain off by 0.1 % 1e-7 to 5e-6
-    (tests/test_margins.py)."""
+    (tests/test_margins.py). When the two matrices agree to CLOSURE_AGREE (|M - other| / |M|) that agreement
+    is returned: it bounds the backward error (M - z I = (other - z I) + (M - other), the first singular), and
+    saves an SVD per pole, which at many axes is most of the margins' time."""
     _, (s, _) = scipy.linalg.matrix_balance(certificate, permute=False, separate=True)
     worst = 0.0
     pair = [M * (1.0 / s)[:, None] * s[None, :] for M in (closed, certificate)]
-    for M, other in ((pair[0], pair[1]), (pair[1], pair[0])):
-        norm, eye = max(np.linalg.norm(M, 2), 1e-300), np.eye(len(M))
+    norms = [max(np.linalg.norm(M, 2), 1e-300) for M in pair]
+    agreement = float(np.linalg.norm(pair[0] - pair[1], 2)) / min(norms)
+    if agreement <= CLOSURE_AGREE:
+        return agreement
+    for (M, other), norm in zip(((pair[0], pair[1]), (pair[1], pair[0])), norms):
+        eye = np.eye(len(M))
         for z in np.linalg.eigvals(other):
             worst = max(worst, float(np.linalg.svd(M - z * eye, compute_uv=False)[-1]) / norm)
     return float(worst)
@@ -132,14 +138,24 @@ def _grid(A_closed: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np
 
 
 def response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: np.ndarray) -> np.ndarray:
-    """C (z I - A)^-1 B + D of a single-input single-output system at each z: batched LU solves, RESPONSE_BLOCK
-    frequencies at a time (python-control's evaluation solves one frequency at a time, 30x slower here)."""
-    n, out = len(A), np.empty(len(z), dtype=complex)
-    for k in range(0, len(z), RESPONSE_BLOCK):
-        zz = z[k:k + RESPONSE_BLOCK]
-        x = np.linalg.solve(zz[:, None, None] * np.eye(n) - A, np.broadcast_to(B.astype(complex), (len(zz), n, 1)))
-        out[k:k + RESPONSE_BLOCK] = (C @ x)[:, 0, 0] + D[0, 0]
-    return out
+    """C (z I - A)^-1 B + D of a single-input single-output system at each z, from A's complex Schur form
+    A = Q T Q^H: (z I - T) y = Q^H r by back substitution, every frequency at once, n^2/2 operations per
+    frequency instead of an LU solve's n^3/3 (python-control's evaluation solves one frequency at a time).
+    One step of iterative refinement (the residual of x = Q y in A's own coordinates, solved again) brings
+    it to the accuracy of an LU solve near the integrators' poles, where the plain solve loses ~1e-9."""
+    T, Q = scipy.linalg.schur(A.astype(complex), output="complex")
+    QH = Q.conj().T
+    bz = np.broadcast_to(B.astype(complex), (len(A), len(z)))
+
+    def solve(r: np.ndarray) -> np.ndarray:
+        rt, y = QH @ r, np.empty_like(r)
+        for i in range(len(A) - 1, -1, -1):
+            y[i] = (rt[i] + T[i, i + 1:] @ y[i + 1:]) / (z - T[i, i])
+        return Q @ y
+
+    x = solve(bz)
+    x = x + solve(bz - (z[None, :] * x - A @ x))
+    return C[0] @ x + D[0, 0]
 
 
 def disk_margins(resp: np.ndarray) -> tuple[float, float]:

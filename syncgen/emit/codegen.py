@@ -103,6 +103,7 @@ def _context(d: Design) -> dict:
     sensors = False
     if est is not None:
         sensors = {**docs.sensors(spec, est.n_torque), "kernel": d.estimator_kernel.body,
+                   "form": d.estimator_kernel.form,
                    "operations": d.estimator_kernel.operations, "calls": d.estimator_kernel.calls}
     supervision = _supervision(d) if d.supervisor is not None else False
     task = d.task_check
@@ -133,7 +134,7 @@ def _context(d: Design) -> dict:
         "sensors": sensors, "n_law": d.n_law_states, "n_est": d.n_states - d.n_law_states,
         "n_torque": est.n_torque if est else 0, "compensates": bool(est and est.compensates),
         "zeros": ", ".join([zero] * n), "word_real": real_literal(2.0 ** 24, spec.real),
-        "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls,
+        "kernel": d.kernel.body, "operations": d.kernel.operations, "calls": d.kernel.calls, "law_form": d.kernel.form,
         # inputs tested explicitly: those the emitter cannot prove to reach chk, and in the task modes all
         # (a finite q outside the domain can give non-finite results: status 2, told from a bad input)
         "checked_inputs": [v for v in ("q", "dq", "ref", "dref") if task is not None or v not in d.kernel.carried],

@@ -57,6 +57,12 @@ class Kernel:
     operations: int           # arithmetic operations executed (+ - * / and negation)
     calls: int                # math-library calls and comparisons
     carried: tuple[str, ...] = ()   # inputs whose every element carries non-finiteness into `check`
+    loops: bool = False             # written as loops over the axes (loops.py), not straight-line
+
+    @property
+    def form(self) -> str:
+        """What the generated file calls this code."""
+        return "loops over the axes" if self.loops else "straight-line code"
 
 
 def carried_inputs(fun: ca.Function, output: int, real: str = "double") -> list[list[bool]]:
@@ -145,7 +151,7 @@ def _expression(op: int, arg: list[str], const: dict[str, float], real: str) -> 
     return expr
 
 
-def _carried_names(fun: ca.Function, inputs: list[str], outputs: list[str], check: str | None,
+def carried_names(fun: ca.Function, inputs: list[str], outputs: list[str], check: str | None,
                    real: str) -> tuple[str, ...]:
     """The inputs whose every element a finiteness test of output `check` covers (none without one)."""
     if check is None:
@@ -207,4 +213,4 @@ def emit(fun: ca.Function, inputs: list[str], outputs: list[str], real: str, cty
     # still a parameter of the kernel: say it is unused on purpose (-Wunused-parameter)
     lines = [f"(void){name};" for i, name in enumerate(inputs) if i not in read] + lines
     body = "\n".join("    " + line for line in lines)
-    return Kernel(body=body, operations=ops, calls=calls, carried=_carried_names(fun, inputs, outputs, check, real))
+    return Kernel(body=body, operations=ops, calls=calls, carried=carried_names(fun, inputs, outputs, check, real))

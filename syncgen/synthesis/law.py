@@ -36,7 +36,7 @@ from ..emit.ctext import ConstantRangeError
 from ..errors import SpecError
 from ..spec.model import Loop, Mode, Spec, TASK_MODES
 from . import dynamics as _dynamics
-from . import cemit, estimator, psi, structure, supervisor, taskspace
+from . import cemit, controlerror, estimator, loops, psi, rolled, staged, structure, supervisor, taskspace
 from .matrices import COND_HARD, COND_WARN, Matrices, Regularity, coupling_matrices, regularity, singular_scales
 
 __all__ = ["COND_HARD", "COND_WARN", "Design", "Regularity", "StateBlock", "design", "injection_gain",
@@ -182,59 +182,6 @@ class _Inputs:
         return self.args + ([self.dist] if self.dist is not None else [])
 
 
-@dataclass(frozen=True)
-class _Error:
-    """The controlled error e = h(q) - ref and its rate; for the task modes G J(q), G dJ/dt dq and the
-    domain gate, with J's regularity over the domain."""
-    h: ca.SX
-    e: ca.SX
-    de: ca.SX
-    GJ: ca.SX | None = None
-    GJdq: ca.SX | None = None
-    gate: ca.SX | None = None
-    task_check: taskspace.TaskCheck | None = None
-    operating_point: tuple[float, ...] = ()
-
-
-def _configuration_error(inp: _Inputs, n: int) -> _Error:
-    """e = q - ref, de = dq - dref: the configuration modes (h the identity)."""
-    e = inp.q - inp.ref                   # formed first: in float it is exact near the reference
-    de = inp.dq - inp.dref
-    return _Error(h=inp.q, e=e, de=de, operating_point=tuple([0.0] * n))
-
-
-def _check_start_in_domain(spec: Spec) -> None:
-    """Refuse an initial position outside task.domain (the simulated plant starts there)."""
-    for ax, (lo, hi), q0 in zip(spec.axes, spec.task.domain, spec.simulation.initial_position):
-        if not lo <= q0 <= hi:
-            raise SpecError(f"must lie inside task.domain: {ax.name} = {q0:g} is outside [{lo:g}, {hi:g}] "
-                            "(the simulated plant starts there)", path="simulation.initial_position",
-                            line=spec.line_of("simulation.initial_position"), source=spec.source)
-
-
-def _domain_gate(spec: Spec, q: ca.SX, J: ca.SX, task_check: taskspace.TaskCheck) -> ca.SX:
-    """[axes outside the domain, J's regularity ratio (1 for a constant J)], for the wrapper to test."""
-    return ca.vertcat(sum(ca.if_else(ca.logic_or(q[k] < lo, q[k] > hi), 1, 0)
-                          for k, lo, hi in taskspace.finite_domain(spec)) if taskspace.finite_domain(spec)
-                      else ca.DM(0), taskspace.regularity_ratio(J) if not task_check.linear else ca.DM(1))
-
-
-def _task_error(spec: Spec, inp: _Inputs, G: np.ndarray, check_domain: bool) -> _Error:
-    """e = h(q) - ref, de = J dq - dref, with G(q) = G J(q), G dJ/dt dq and J checked over the domain."""
-    q, dq = inp.q, inp.dq
-    h = taskspace.build(spec, q)
-    J = ca.jacobian(h, q)
-    task_check = taskspace.check_domain(spec, q, J, COND_HARD[spec.real], grid=check_domain)
-    _check_start_in_domain(spec)
-    op_point = tuple(float(v) for v in taskspace.operating_point(spec))
-    Jdq = ca.jacobian(J @ dq, q) @ dq                     # dJ/dt dq, by AD
-    e, de = h - inp.ref, J @ dq - inp.dref
-    GJ = ca.DM(G) @ J                                      # G(q) = G J(q)
-    GJdq = ca.DM(G) @ Jdq
-    gate = _domain_gate(spec, q, J, task_check)
-    return _Error(h, e, de, GJ, GJdq, gate, task_check, op_point)
-
-
 def _disturbance_estimate(spec: Spec, inp: _Inputs, A: ca.DM) -> tuple[ca.SX, ca.SX | None, list[float] | None]:
     """The disturbance observer's estimate tauhat, its state xi_d and discrete gains (zero, None, None
     without an observer)."""
@@ -258,14 +205,21 @@ def _disturbance_update(spec: Spec, inp: _Inputs, A: ca.DM, xid, gains: list[flo
 
 
 def _saturate(tau, limits: list) -> tuple[ca.SX, ca.SX]:
-    """tau clipped to the torque limits, and the sum of the unclipped tau: what saturation (and sign())
-    could hide a NaN or infinity in, checked by the wrapper."""
-    unsaturated = ca.sum1(tau)
+    """tau clipped to the torque limits, and tau unclipped: what saturation (and sign()) could hide a NaN
+    or infinity in, checked by the wrapper (`_check`)."""
     return ca.vertcat(*[tau[k] if limits[k] is None else ca.fmin(ca.fmax(tau[k], -limits[k]), limits[k])
-                        for k in range(len(limits))]), unsaturated
+                        for k in range(len(limits))]), tau
 
 
-def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inputs, err: _Error, A: ca.DM,
+def _check(unsaturated, loops: list) -> ca.SX:
+    """chk, the sum of the unsaturated torques and of every sigma: finite exactly when they all are."""
+    builder = staged.active()
+    if builder is not None:                       # staged: one sum, in index order
+        return builder.total(unsaturated + sum(loop.sigma for loop in loops))
+    return ca.sum1(unsaturated) + sum(ca.sum1(loop.sigma) for loop in loops)
+
+
+def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inputs, err: controlerror.Error, A: ca.DM,
                             tauhat, limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX, _LoopSX]:
     """tau = sat(A en f_q + A lambda T^-1 f_s + tauhat) and both observers' updates:
     (tau, x_next parts, unsaturated sum, the sync loop)."""
@@ -287,7 +241,7 @@ def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inpu
     return tau, xn, unsaturated, sync
 
 
-def _task_torque(main: _LoopSX, inp: _Inputs, err: _Error, A: ca.DM, tauhat,
+def _task_torque(main: _LoopSX, inp: _Inputs, err: controlerror.Error, A: ca.DM, tauhat,
                  limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """tau = sat(en A (G J)^-1 (f_z - G dJ/dt dq) + tauhat) and the observer update fed the applied f_z:
     (tau, x_next parts, unsaturated sum)."""
@@ -307,43 +261,10 @@ def _configuration_torque(a: np.ndarray, mats: Matrices, main: _LoopSX, inp: _In
     return tau, [main.next_state(f_applied)], unsaturated
 
 
-def _functions(inp: _Inputs, tau, xn: list, check, gate) -> tuple[ca.Function, ca.Function, list[str]]:
-    """`step` (x, started, en, q, dq, ref, dref) -> (tau, x_next), and `law`, the same (with dist where it
-    is an input) and the wrapper's finiteness check `chk` (and the task modes' `gate`), with law's output
-    names. `step` is the law with dist = 0: <name>_step, which runs no estimator."""
-    outs, out_names = [tau, ca.vertcat(*xn), check], ["tau", "xn", "chk"]
-    if gate is not None:
-        outs.append(gate)
-        out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
-    law = ca.Function("law", inp.law_args, outs, inp.names, out_names)
-    args = inp.args
-    called = law(*args, *([ca.DM.zeros(inp.dist.shape[0])] if inp.dist is not None else []))
-    step = ca.Function("step", args, called[:2], list(_INPUT_NAMES), ["tau", "x_next"])
-    return step, law, out_names
-
-
-def _kernel(spec: Spec, law: ca.Function, out_names: list[str], in_names: list[str]) -> cemit.Kernel:
-    """The step as C statements; a constant the real type cannot hold is the spec's to fix (exit 2)."""
-    try:
-        return cemit.emit(law, in_names, out_names, spec.real, ctype=f"{spec.name}_real",
-                          check="chk" if "chk" in out_names else None)
-    except ConstantRangeError as exc:
-        raise SpecError(f"a constant the control law computes from the spec's gains and matrices: {exc}; "
-                        "bring the gains, sample time and matrix entries closer to 1 (or use real: double)",
-                        path="real", line=spec.line_of("real"), source=spec.source) from None
-
-
-def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design:
-    """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
-    task = spec.coupling.mode in TASK_MODES
-    psi.check_implicit(spec)
-    mode = _CONFIGURATION_MODE.get(spec.coupling.mode, spec.coupling.mode)
+def _law_sx(spec: Spec, mode: Mode, task: bool, mats: Matrices, main_name: str, inp: _Inputs,
+            err: controlerror.Error) -> tuple[ca.SX, list[ca.SX], ca.SX, dict]:
+    """tau, the next-state parts, chk and the discrete observer gains of the law on these inputs."""
     a = np.array([ax.inertia for ax in spec.axes])
-    mats = coupling_matrices(spec, mode)
-    blocks, main_name = _state_blocks(spec, mode)
-    est = estimator.build(spec) if spec.sensors else None
-    inp = _Inputs(spec.n, blocks, dist=bool(est and est.compensates))
-    err = _task_error(spec, inp, mats.G, check_domain) if task else _configuration_error(inp, spec.n)
     A = ca.DM(a)
     gains: dict = {}
     tauhat, xid, dob_gains = _disturbance_estimate(spec, inp, A)
@@ -363,25 +284,87 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
         tau, xn, unsaturated = _configuration_torque(a, mats, main, inp, tauhat, limits)
     if spec.dob_gain:
         xn.insert(0, _disturbance_update(spec, inp, A, xid, gains["dob"], tau))
-    check = unsaturated + sum(ca.sum1(loop.sigma) for loop in loops)
+    return tau, xn, _check(unsaturated, loops), gains
+
+
+def _laws(spec: Spec, mode: Mode, task: bool, mats: Matrices, main_name: str, inp: _Inputs,
+          err: controlerror.Error) -> tuple:
+    """`_law_sx`'s tau, next-state parts, chk and gains, and the template of the loops: built straight-line,
+    or from staged.ROLL_FROM axes staged, tau, xn and chk then being the template's reference (rolled.py)."""
+    if not staged.rolls(spec, task):
+        return (*_law_sx(spec, mode, task, mats, main_name, inp, err), None)
+    with staged.symbolic() as builder:
+        tau, xn, check, gains = _law_sx(spec, mode, task, mats, main_name, inp, err)
+    template = rolled.Template(inp.law_args, [tau, ca.vertcat(*xn), check], builder)
+    tau, xn_all, check = template.reference()
+    return tau, [xn_all], check, gains, template
+
+
+def _functions(inp: _Inputs, tau, xn: list, check, gate) -> tuple[ca.Function, ca.Function, list[str]]:
+    """`step` (x, started, en, q, dq, ref, dref) -> (tau, x_next), and `law`, the same (with dist where it
+    is an input) and the wrapper's finiteness check `chk` (and the task modes' `gate`), with law's output
+    names. `step` is the law with dist = 0: <name>_step, which runs no estimator."""
+    outs, out_names = [tau, ca.vertcat(*xn), check], ["tau", "xn", "chk"]
+    if gate is not None:
+        outs.append(gate)
+        out_names.append("gate")                # [axes outside the domain, J's regularity ratio]
+    law = ca.Function("law", inp.law_args, outs, inp.names, out_names)
+    args = inp.args
+    called = law(*args, *([ca.DM.zeros(inp.dist.shape[0])] if inp.dist is not None else []))
+    step = ca.Function("step", args, called[:2], list(_INPUT_NAMES), ["tau", "x_next"])
+    return step, law, out_names
+
+
+def _kernel(spec: Spec, law: ca.Function, out_names: list[str], in_names: list[str],
+            template: rolled.Template | None = None) -> cemit.Kernel:
+    """The step as C statements: loops from the template when it rolls, else straight-line code. A
+    constant the real type cannot hold is the spec's to fix (exit 2)."""
+    ctype, check = f"{spec.name}_real", "chk" if "chk" in out_names else None
+    try:
+        kernel = None
+        if template is not None:
+            carried = cemit.carried_names(law, in_names, out_names, check, spec.real)
+            kernel = loops.emit(template, in_names, out_names, spec.n, spec.real, ctype, carried)
+        return kernel or cemit.emit(law, in_names, out_names, spec.real, ctype=ctype, check=check)
+    except ConstantRangeError as exc:
+        raise SpecError(f"a constant the control law computes from the spec's gains and matrices: {exc}; "
+                        "bring the gains, sample time and matrix entries closer to 1 (or use real: double)",
+                        path="real", line=spec.line_of("real"), source=spec.source) from None
+
+
+def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design:
+    """Check the spec's matrices and derive the control step (and its C text, unless emit_c is False)."""
+    task = spec.coupling.mode in TASK_MODES
+    psi.check_implicit(spec)
+    mode = _CONFIGURATION_MODE.get(spec.coupling.mode, spec.coupling.mode)
+    mats = coupling_matrices(spec, mode)
+    blocks, main_name = _state_blocks(spec, mode)
+    est = estimator.build(spec) if spec.sensors else None
+    inp = _Inputs(spec.n, blocks, dist=bool(est and est.compensates))
+    err = controlerror.task_error(spec, inp, mats.G, check_domain) if task else controlerror.configuration_error(inp, spec.n)
+    tau, xn, check, gains, template = _laws(spec, mode, task, mats, main_name, inp, err)
     h_fun = ca.Function("h", [inp.q], [err.h])
     sup = supervisor.build(spec, h_fun) if spec.supervision else None
-    step, law, out_names = _functions(inp, tau, xn, check, err.gate)
-    kernel = _kernel(spec, law, out_names, inp.names) if emit_c else None
+    with rolled.as_built(template):       # a staged law's compositions keep its operations as they are
+        step, law, out_names = _functions(inp, tau, xn, check, err.gate)
+    kernel = _kernel(spec, law, out_names, inp.names, template) if emit_c else None
     n_law = sum(b.size for b in blocks)
     step_counts = est_kernel = None
     if est is not None:
         offsets = np.cumsum([n_law] + [size for _, size, _ in estimator.layout(est, spec.n)])
         blocks += [StateBlock(name, int(at), size, what)
                    for (name, size, what), at in zip(estimator.layout(est, spec.n), offsets)]
-        step_counts = estimator.count_path(est, law, n_law, spec.n)
+        with rolled.as_built(template):
+            step_counts = estimator.count_path(est, law, n_law, spec.n)
         gains.update(est.gains)
         if emit_c:
-            est_kernel = _kernel(spec, est.function, list(_ESTIMATOR_NAMES[1]), list(_ESTIMATOR_NAMES[0]))
+            est_kernel = _kernel(spec, est.function, list(_ESTIMATOR_NAMES[1]), list(_ESTIMATOR_NAMES[0]),
+                                 rolled.Template.of(est.function) if staged.rolls(spec, task) else None)
     supervised = supervised_counts = sup_kernel = None
     if sup is not None:
-        supervised = supervisor.compose(spec, law, sup, None, n_law)
-        supervised_counts = supervisor.compose(spec, law, sup, est, n_law) if est is not None else None
+        with rolled.as_built(template):
+            supervised = supervisor.compose(spec, law, sup, None, n_law)
+            supervised_counts = supervisor.compose(spec, law, sup, est, n_law) if est is not None else None
         sup_kernel = _kernel(spec, sup.function, list(supervisor.OUT_NAMES), list(supervisor.NAMES)) if emit_c else None
     return Design(spec=spec, T=mats.T, S=mats.S, Omega=mats.Omega, G=mats.G, G_inv=mats.G_inv,
                   regularity=mats.regularity, omega_singular_scales=mats.scales, blocks=tuple(blocks),

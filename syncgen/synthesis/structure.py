@@ -27,6 +27,7 @@ Forms, cheapest found wins (`plan(M).kind` names it):
   cost an addition or subtraction only.
 
 `dense()` switches the structure off (the plain CasADi product), for references and benchmarks.
+While the law is built staged (`staged`, many axes), a product that mixes the axes is the builder's.
 The SX the plans build (linear combinations, the transform) is written by `lincomb`.
 """
 
@@ -41,6 +42,7 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
+from . import staged
 from .lincomb import combine_rows, hadamard_cost, hadamard_rows, lincomb_cost
 
 TOL = 1e-12          # accepted reconstruction error, relative to the largest entry of the row
@@ -359,6 +361,10 @@ def apply(M: np.ndarray, v: ca.SX) -> ca.SX:
     if v.shape != (M.shape[1], 1):
         raise ValueError(f"apply: {M.shape[0]}x{M.shape[1]} matrix times a {v.shape[0]}x{v.shape[1]} vector")
     elems = [v[k] for k in range(M.shape[1])]
-    out = plan(M).build(elems)
+    chosen = plan(M)
+    builder = staged.active()
+    if builder is not None and chosen.kind not in ("zero", "diagonal"):     # a product that mixes the axes
+        return builder.product(M, chosen, v)
+    out = chosen.build(elems)
     return ca.vertcat(*out) if out else ca.SX(0, 1)
 

@@ -1,0 +1,113 @@
+"""The C text of the stages of a rolled kernel (loops.py): the Walsh-Hadamard butterfly, a matrix
+product, and the constant tables."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..emit.ctext import real_literal
+
+
+class NotRollable(Exception):
+    """The template is not per-axis arithmetic between its stages: the caller writes straight-line code."""
+
+
+def matrix_lines(matrix: np.ndarray, dense: bool, s: int, table: str, dst: str, src, ctype: str,
+                 zero: str) -> tuple[list[str], int]:
+    """dst = matrix src as C: a loop over the whole matrix (table its entries row by row), or over its
+    non-zero entries (table their values; `sparse_index_tables` the row pointers and column indices).
+    Each row is accumulated from zero in column order. Returns the lines and the operation count."""
+    n = matrix.shape[0]
+    if dense:
+        inner = [f"    for (j = 0; j < {n}; j++) {{",
+                 f"        acc = acc + ({table}[(i * {n}) + j] * {src('j')});"]
+        ops = 2 * matrix.size
+    else:
+        inner = [f"    for (j = rp{s}[i]; j < rp{s}[i + 1]; j++) {{",
+                 f"        acc = acc + ({table}[j] * {src(f'ci{s}[j]')});"]
+        ops = 2 * int(np.count_nonzero(matrix))
+    return [f"for (i = 0; i < {n}; i++) {{", f"    {ctype} acc = {zero};", *inner, "    }",
+            f"    {dst}[i] = acc;", "}"], ops
+
+
+def sparse_index_tables(matrix: np.ndarray, s: int) -> list[str]:
+    """The row pointers rp<s> and column indices ci<s> of the matrix's non-zero entries, row by row."""
+    rows, cols = [0], []
+    for row in matrix:
+        cols += [int(j) for j in np.flatnonzero(row)]
+        rows.append(len(cols))
+    return [table_decl(f"rp{s}", [str(r) for r in rows], "int"), table_decl(f"ci{s}", [str(c) for c in cols], "int")]
+
+
+def fwht_lines(a: str, n: int, ctype: str) -> list[str]:
+    """The butterfly on array a in place, in passes of up to three levels: each pass loads 2, 4 or 8
+    elements of stride s (the levels done so far), runs its levels in registers and stores them back.
+    The same additions and subtractions on the same operands as `lincomb.fwht` (level h = 1, 2, 4, ...
+    in that order), with a load and a store per element and pass instead of per level."""
+    lines = []
+    levels, s = n.bit_length() - 1, 1
+    while levels > 0:
+        r = min(3, levels)
+        size = 1 << r
+        lines += [f"for (i = 0; i < {n}; i = i + {size * s}) {{", f"    for (j = i; j < (i + {s}); j++) {{"]
+        names = [f"{a}[j + {m * s}]" if m else f"{a}[j]" for m in range(size)]
+        body = [f"const {ctype} b0_{m} = {names[m]};" for m in range(size)]
+        for level in range(r):
+            h = 1 << level
+            for m in range(size):
+                lo = m & ~h
+                op = "+" if m == lo else "-"
+                body.append(f"const {ctype} b{level + 1}_{m} = b{level}_{lo} {op} b{level}_{lo + h};")
+        body += [f"{names[m]} = b{r}_{m};" for m in range(size)]
+        lines += [*("        " + b for b in body), "    }", "}"]
+        levels -= r
+        s *= size
+    return lines
+
+
+def affine(column) -> tuple[int, int]:
+    """(stride, offset) with column[k] = stride k + offset for every axis k, or NotRollable."""
+    offset = column[0]
+    stride = column[1] - offset if len(column) > 1 else 1
+    if stride <= 0 or any(c != offset + stride * k for k, c in enumerate(column)):
+        raise NotRollable("an array is not read or written with a stride per axis")
+    return stride, offset
+
+
+def table_decl(name: str, items: list[str], ctype: str) -> str:
+    """`static const ctype name[len] = { ... };`, wrapped at about 100 columns."""
+    rows, row = [], ""
+    for item in items:
+        if row and len(row) + len(item) + 2 > 96:
+            rows.append(row + ",")
+            row = item
+        else:
+            row = item if not row else f"{row}, {item}"
+    rows.append(row)
+    body = "\n".join("    " + r for r in rows)
+    return f"static const {ctype} {name}[{len(items)}] = {{\n{body}\n}};"
+
+
+def element(name: str, index: tuple[int, int]) -> str:
+    """name[stride * k + offset], the element of axis k of an array laid out with that stride."""
+    stride, offset = index
+    if stride == 1:
+        return f"{name}[k + {offset}]" if offset else f"{name}[k]"
+    return f"{name}[({stride} * k) + {offset}]" if offset else f"{name}[{stride} * k]"
+
+
+class Tables:
+    """The static const tables of a kernel, one per distinct list of values (as written in the real type)."""
+
+    def __init__(self, real: str, ctype: str):
+        self.real, self.ctype = real, ctype
+        self.names: dict[tuple, str] = {}
+        self.decls: list[str] = []
+
+    def table(self, values, prefix: str = "c") -> str:
+        key = (prefix, tuple(real_literal(v, self.real) for v in values))
+        if key not in self.names:
+            name = f"{prefix}{len(self.names)}"
+            self.names[key] = name
+            self.decls.append(table_decl(name, [real_literal(v, self.real).strip("()") for v in values], self.ctype))
+        return self.names[key]

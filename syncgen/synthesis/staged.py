@@ -1,0 +1,171 @@
+"""The law for many axes, staged: per-axis arithmetic between the few products that mix the axes.
+
+From ROLL_FROM axes the step is written as loops (`rolled`) instead of straight-line code. The law
+is then built by the same code in law.py inside `symbolic()`, which changes what `structure.apply`
+returns for a product that mixes the axes (a diagonal one stays per-axis arithmetic) and what
+`total` returns. Each such product becomes *stages*: the mixing part alone (the Walsh-Hadamard
+transform w = H u, the reversal u_r = u_(n-1-r), a matrix, the sum of chk) with its input vector
+recorded and its output a fresh symbol. Around them the product is per-axis arithmetic in one
+canonical form: the Hadamard family as u = dr v, w = H u, y_i = c0_i u_i + c1_i w_i + c2_i u_r +
+c3_i w_r (r = n-1-i, the terms no row uses left out), with a coefficient that differs between rows
+read from a table (`params`, a symbol vector with its values), so that every row is the same
+expression. A matrix outside the family is a stage of its own: each row's dot product over its
+non-zero entries, in column order.
+
+What is left between the stages is, for a configuration-mode law, the same arithmetic for every
+axis on other constants: `rolled` checks that and writes one loop body per segment. The design's
+reference step is the same graph with the stages evaluated (`evaluate`, in the loops' operation
+order) and the tables' values put in, so the loops and `Design.step` perform the same operations.
+"""
+
+from __future__ import annotations
+
+import math
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from .lincomb import fwht
+
+ROLL_FROM = 16          # axes from which the emitter writes loops (straight-line code below)
+_DENSE_FILL = 0.5       # a matrix stage with more non-zero entries than this share loops over all of them
+_SNAP = 8 * np.finfo(float).eps   # coefficients of a table this close (relative) share one value
+
+
+@dataclass
+class Stage:
+    """One product that mixes the axes: `kind` (fwht, reverse, matrix, sum), its input vector `v` as
+    the template computes it, its output symbols `y` (one for a sum) and a matrix stage's matrix."""
+    kind: str
+    v: ca.SX
+    y: ca.SX
+    matrix: np.ndarray | None = None
+
+    @property
+    def dense(self) -> bool:
+        """A matrix stage as a loop over the whole matrix (else over its non-zero entries)."""
+        return self.matrix is not None and np.count_nonzero(self.matrix) > _DENSE_FILL * self.matrix.size
+
+
+@dataclass
+class Builder:
+    """The stages and coefficient tables recorded while the law is built inside `symbolic()`."""
+    stages: list[Stage] = field(default_factory=list)
+    params: list[tuple[ca.SX, np.ndarray]] = field(default_factory=list)   # (symbols, their values)
+
+    def _stage(self, kind: str, v, matrix=None) -> ca.SX:
+        y = ca.SX.sym(f"stage{len(self.stages)}", 1 if kind == "sum" else v.shape[0])
+        self.stages.append(Stage(kind, v, y, matrix))
+        return y
+
+    def scaled(self, coef, v) -> ca.SX:
+        """coef * v element by element: nothing for all ones, a literal for one value, else a table."""
+        coef = _unify(np.asarray(coef, dtype=float))
+        if np.all(coef == 1.0):
+            return v
+        if np.all(coef == coef[0]):
+            return float(coef[0]) * v
+        p = ca.SX.sym(f"param{len(self.params)}", coef.size)
+        self.params.append((p, coef))
+        return p * v
+
+    def product(self, M: np.ndarray, plan, v) -> ca.SX:
+        """M v for a product that mixes the axes, `plan` being structure's cheapest for M."""
+        if plan.kind != "hadamard":
+            return self._stage("matrix", v, M)
+        dr, rows = plan.build.args                   # the plan evaluates hadamard_rows(dr, rows, v)
+        used = sorted({t for row in rows for _, t in row})
+        terms = {0: self.scaled(dr, v)}
+        if 1 in used or 3 in used:
+            terms[1] = self._stage("fwht", terms[0])
+        if 2 in used:
+            terms[2] = self._stage("reverse", terms[0])
+        if 3 in used:
+            terms[3] = self._stage("reverse", terms[1])
+        y = None
+        for t in used:
+            part = self.scaled([sum(c for c, tt in row if tt == t) for row in rows], terms[t])
+            y = part if y is None else y + part
+        return y if y is not None else ca.SX.zeros(v.shape[0])
+
+    def total(self, v) -> ca.SX:
+        """v_0 + v_1 + ... in index order, a stage of its own (a scalar)."""
+        return self._stage("sum", v)
+
+
+def _unify(coef: np.ndarray) -> np.ndarray:
+    """coef with entries whose magnitudes agree to a few units in the last place (a numerically computed
+    inverse's) given one value, so that a table of one magnitude becomes a literal or a sign table."""
+    reps: list[float] = []
+    out = coef.copy()
+    for i, c in enumerate(coef):
+        if c != 0:
+            rep = next((r for r in reps if abs(abs(c) - r) <= _SNAP * r), None)
+            if rep is None:
+                reps.append(abs(float(c)))
+            else:
+                out[i] = math.copysign(rep, c)
+    return out
+
+
+def evaluate(stage: Stage, v: list) -> list:
+    """A stage's output from its input elements, in the operation order of the loops `rolled` writes."""
+    if stage.kind == "fwht":
+        return fwht(v)
+    if stage.kind == "reverse":
+        return v[::-1]
+    if stage.kind == "sum":
+        acc = v[0]
+        for x in v[1:]:
+            acc = acc + x
+        return [acc]
+    rows = []
+    for row in stage.matrix:
+        acc = None
+        for j in np.flatnonzero(row):
+            term = float(row[j]) * v[j]
+            acc = term if acc is None else acc + term
+        rows.append(acc if acc is not None else ca.SX(0))
+    return rows
+
+
+_active: Builder | None = None
+
+
+@contextmanager
+def symbolic():
+    """Build the law staged; the context's value is the Builder with its stages and tables."""
+    global _active
+    previous, _active = _active, Builder()
+    try:
+        yield _active
+    finally:
+        _active = previous
+
+
+def active() -> Builder | None:
+    """The builder of the `symbolic()` block law.py is in, or None (the straight-line construction)."""
+    return _active
+
+
+_straight = False
+
+
+@contextmanager
+def straight():
+    """Within this block `rolls` is False for every spec: straight-line code at any n (the benchmark's
+    comparison, and tests)."""
+    global _straight
+    previous, _straight = _straight, True
+    try:
+        yield
+    finally:
+        _straight = previous
+
+
+def rolls(spec, task: bool) -> bool:
+    """Is this spec's law built staged and written as loops? From ROLL_FROM axes, in the configuration
+    modes (in the task modes h(q) and its Jacobian mix the axes everywhere)."""
+    return not _straight and not task and spec.n >= ROLL_FROM
