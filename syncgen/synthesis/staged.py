@@ -29,7 +29,7 @@ import numpy as np
 
 from .lincomb import fwht
 
-ROLL_FROM = 16          # axes from which the emitter writes loops (straight-line code below)
+ROLL_FROM = 32          # axes from which the emitter writes loops: below, straight-line code is faster and small
 _DENSE_FILL = 0.5       # a matrix stage with more non-zero entries than this share loops over all of them
 _SNAP = 8 * np.finfo(float).eps   # coefficients of a table this close (relative) share one value
 

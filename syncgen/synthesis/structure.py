@@ -33,6 +33,7 @@ The SX the plans build (linear combinations, the transform) is written by `linco
 
 from __future__ import annotations
 
+import bisect
 import itertools
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -111,16 +112,23 @@ class Plan:
 
 def _unify_magnitudes(M: np.ndarray) -> np.ndarray:
     """M with entries whose magnitudes agree to a few units in the last place (the rounding of an
-    inverse computed numerically, say) replaced by one representative, so that they share a product."""
-    reps: list[float] = []
+    inverse computed numerically, say) replaced by one representative, so that they share a product.
+    The representative is the first magnitude seen (row by row) within _SNAP of the entry; the ones
+    seen so far are kept sorted, so that only the neighbours of a magnitude are compared (a dense
+    256 x 256 inverse has 65536 distinct magnitudes)."""
+    reps: list[float] = []            # sorted magnitudes seen
+    first: dict[float, int] = {}      # magnitude -> order of first appearance
     out = M.copy()
     for idx in zip(*np.nonzero(M)):
         m = abs(float(M[idx]))
-        rep = next((r for r in reps if abs(m - r) <= _SNAP * r), None)
-        if rep is None:
-            reps.append(m)
+        lo = bisect.bisect_left(reps, m * (1 - 2 * _SNAP))
+        hi = bisect.bisect_right(reps, m * (1 + 2 * _SNAP))
+        near = [r for r in reps[lo:hi] if abs(m - r) <= _SNAP * r]
+        if near:
+            out[idx] = np.copysign(min(near, key=first.__getitem__), M[idx])
         else:
-            out[idx] = np.copysign(rep, M[idx])
+            first[m] = len(first)
+            bisect.insort(reps, m)
     return out
 
 
