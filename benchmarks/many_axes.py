@@ -180,7 +180,7 @@ def sweep() -> None:
     proc = subprocess.run([SYNCGEN, "verify", "--sweep", "1000", str(ROOT / "specs" / "paper4_coupled_error.yaml")],
                           capture_output=True, text=True, cwd=ROOT)
     wall = time.perf_counter() - t0
-    lines = [ln for ln in proc.stdout.splitlines() if len(ln.split()) > 1 and ln.split()[1].startswith("sweep")]
+    lines = [ln for ln in proc.stdout.splitlines() if len(ln.split()) > 1 and ln.split()[1].startswith("robustness")]
     print(f"wall {wall:.1f} s (exit {proc.returncode})")
     for ln in lines:
         print(f"    {ln.strip()[:160]}")

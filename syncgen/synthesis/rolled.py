@@ -92,6 +92,8 @@ class Template:
         """The named outputs with the stages evaluated and the tables' values in (see the docstring)."""
         fun, vals, stores = self.walk(1)
         n_out = len(self.outputs)
+        if not all(fun.sparsity_out(o).is_dense() for o in range(fun.n_out())):
+            raise ValueError("a staged law's outputs and stage inputs must be dense vectors")
         memo: list = [None] * len(vals)
         stage_in: dict[int, dict[int, int]] = {}
         for st in stores:
