@@ -219,10 +219,10 @@ def _check(unsaturated, loops: list) -> ca.SX:
     return ca.sum1(unsaturated) + sum(ca.sum1(loop.sigma) for loop in loops)
 
 
-def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inputs, err: controlerror.Error, A: ca.DM,
-                            tauhat, limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX, _LoopSX]:
+def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inputs, err: controlerror.Error,
+                            A: ca.DM, tauhat, limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX, _LoopSX]:
     """tau = sat(A en f_q + A lambda T^-1 f_s + tauhat) and both observers' updates:
-    (tau, x_next parts, unsaturated sum, the sync loop)."""
+    (tau, x_next parts, the unsaturated torques, the sync loop)."""
     lam = spec.coupling.lam
     Tinv = np.linalg.inv(T)
     sync = _LoopSX(spec.sync, T, err.e, err.de, *inp.state("sync"), spec.sample_time)
@@ -244,7 +244,7 @@ def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inpu
 def _task_torque(main: _LoopSX, inp: _Inputs, err: controlerror.Error, A: ca.DM, tauhat,
                  limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """tau = sat(en A (G J)^-1 (f_z - G dJ/dt dq) + tauhat) and the observer update fed the applied f_z:
-    (tau, x_next parts, unsaturated sum)."""
+    (tau, x_next parts, the unsaturated torques)."""
     # e_z'' = G J A^-1 tau_con + G dJ/dt dq - ...: f_z = G J A^-1 tau_con + G dJ/dt dq
     tau, unsaturated = _saturate(inp.en * (A * ca.solve(err.GJ, main.f - err.GJdq)) + tauhat, limits)
     f_applied = err.GJ @ ((tau - tauhat) / A) + err.GJdq
@@ -254,7 +254,7 @@ def _task_torque(main: _LoopSX, inp: _Inputs, err: controlerror.Error, A: ca.DM,
 def _configuration_torque(a: np.ndarray, mats: Matrices, main: _LoopSX, inp: _Inputs, tauhat,
                           limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """tau = sat(en A_n G^-1 f_z + tauhat) and the observer update fed the applied f_z:
-    (tau, x_next parts, unsaturated sum)."""
+    (tau, x_next parts, the unsaturated torques)."""
     M = np.diag(a) @ mats.G_inv                                  # tau_con = A_n G^-1 f_z
     tau, unsaturated = _saturate(inp.en * structure.apply(M, main.f) + tauhat, limits)
     f_applied = structure.apply(mats.G @ np.diag(1.0 / a), tau - tauhat)
@@ -341,7 +341,8 @@ def design(spec: Spec, emit_c: bool = True, check_domain: bool = True) -> Design
     blocks, main_name = _state_blocks(spec, mode)
     est = estimator.build(spec) if spec.sensors else None
     inp = _Inputs(spec.n, blocks, dist=bool(est and est.compensates))
-    err = controlerror.task_error(spec, inp, mats.G, check_domain) if task else controlerror.configuration_error(inp, spec.n)
+    err = (controlerror.task_error(spec, inp, mats.G, check_domain) if task
+           else controlerror.configuration_error(inp, spec.n))
     tau, xn, check, gains, template = _laws(spec, mode, task, mats, main_name, inp, err)
     h_fun = ca.Function("h", [inp.q], [err.h])
     sup = supervisor.build(spec, h_fun) if spec.supervision else None

@@ -104,8 +104,10 @@ class _Program:
         return dest[0] != "v" or (dest[1] not in self.alias and self.source[dest[1]] == dest[1])
 
     def _schedule(self) -> None:
-        """seg[i]: the segment each per-axis operation is computed in, as late as its consumers allow."""
-        last = self.n_seg - 1
+        """seg[i]: the segment each per-axis operation is computed in, as late as its consumers allow. An
+        output is wanted by the segment before the first sum (chk's, the last stage): so the outputs are not
+        carried across that sum in arrays."""
+        last = next((s for s, st in enumerate(self.stages) if st.kind == "sum"), self.n_seg - 1)
         self.seg = [v.level for v in self.vals]
         latest = [None] * len(self.vals)
         for st, dest, axis in self.stores:
@@ -116,7 +118,7 @@ class _Program:
             v = self.vals[i]
             if v.kind != "op" or v.axis is None:
                 continue
-            self.seg[i] = latest[i] if latest[i] is not None else v.level
+            self.seg[i] = max(latest[i], v.level) if latest[i] is not None else v.level
             for a in v.args:
                 latest[a] = self.seg[i] if latest[a] is None else min(latest[a], self.seg[i])
 
@@ -387,6 +389,7 @@ class _Program:
         else:
             table = self.tables.table(st.matrix[st.matrix != 0], prefix="m")
             self.tables.decls += sparse_index_tables(st.matrix, s)
-        lines, ops = matrix_lines(st.matrix, st.dense, s, table, dst, lambda idx: self._stage_input(s, idx), ctype, zero)
+        lines, ops = matrix_lines(st.matrix, st.dense, s, table, dst, lambda idx: self._stage_input(s, idx),
+                                  ctype, zero)
         self.lines += lines
         self.ops += ops

@@ -4,12 +4,12 @@ The template's SX function reads the kernel's inputs, each stage's output and th
 tables, and writes the kernel's outputs and each stage's input. `walk` reads its instructions into
 values, each with the axis it belongs to (element k of an input, a stage's output or a table; an
 operation takes its operands' axis) and the earliest segment it can be computed in (segment L runs
-after stages 0..L-1).
+after stages 0..L-1). `loops.emit` writes the C from them.
 
-`loops.emit` writes the C. `Template.reference()` is the design's reference step: the same values evaluated again as SX with
-the stages computed (`staged.evaluate`) and the tables' numbers in place of their symbols, with
-CasADi's on-the-fly simplification off so that every operation of the loops is an operation of the
-reference (CasADi folds c (d x) into (c d) x, which the loops do not).
+`Template.reference()` is the design's reference step: the same values evaluated again as SX with the
+stages computed (`staged.evaluate`) and the tables' numbers in place of their symbols, with CasADi's
+on-the-fly simplification off so that every operation of the loops is an operation of the reference
+(CasADi folds c (d x) into (c d) x, which the loops do not).
 """
 
 from __future__ import annotations
