@@ -76,7 +76,8 @@ def margin_checks(d: Design, loops: list[LoopMargins] | None = None) -> list[Che
     worst = float(max((m.closure_error for m in loops), default=0.0))
     out.append(Check("margins.closure", worst, f"<= {_margins.CLOSURE_TOL:g}", worst <= _margins.CLOSURE_TOL, "",
                      f"the {len(loops)} loop transfers closed again have the certificate's poles (the backward error "
-                     "of each pole in the other matrix, balanced): the margins and the certificate are one loop"))
+                     "of each pole in the other matrix, balanced, or the matrices' relative difference, which bounds "
+                     "it, when that is below 1e-12): the margins and the certificate are one loop"))
     return out
 
 
