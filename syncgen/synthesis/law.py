@@ -296,7 +296,7 @@ def _laws(spec: Spec, mode: Mode, task: bool, mats: Matrices, main_name: str, in
     with staged.symbolic() as builder:
         tau, xn, check, gains = _law_sx(spec, mode, task, mats, main_name, inp, err)
     template = rolled.Template(inp.law_args, [tau, ca.vertcat(*xn), check], builder)
-    tau, xn_all, check = template.reference()
+    tau, xn_all, check = template.reference(spec.n)
     return tau, [xn_all], check, gains, template
 
 

@@ -13,7 +13,12 @@ those operations so that plans can be compared before any SX is built:
 
 from __future__ import annotations
 
+import bisect
+
 import casadi as ca
+import numpy as np
+
+SNAP = 8 * np.finfo(float).eps   # coefficients this close (relative) count as one value
 
 
 def fwht(u: list) -> list:
@@ -87,6 +92,28 @@ def lincomb(terms) -> ca.SX:
         if k != first:
             total = total + e if s > 0 else total - e
     return total
+
+
+def unify_magnitudes(M: np.ndarray) -> np.ndarray:
+    """M (a matrix or a vector) with entries whose magnitudes agree to a few units in the last place (the rounding of an
+    inverse computed numerically, say) replaced by one representative, so that they share a product.
+    The representative is the first magnitude seen (row by row) within SNAP of the entry; the ones
+    seen so far are kept sorted, so that only the neighbours of a magnitude are compared (a dense
+    256 x 256 inverse has 65536 distinct magnitudes)."""
+    reps: list[float] = []            # sorted magnitudes seen
+    first: dict[float, int] = {}      # magnitude -> order of first appearance
+    out = M.copy()
+    for idx in zip(*np.nonzero(M)):
+        m = abs(float(M[idx]))
+        lo = bisect.bisect_left(reps, m * (1 - 2 * SNAP))
+        hi = bisect.bisect_right(reps, m * (1 + 2 * SNAP))
+        near = [r for r in reps[lo:hi] if abs(m - r) <= SNAP * r]
+        if near:
+            out[idx] = np.copysign(min(near, key=first.__getitem__), M[idx])
+        else:
+            first[m] = len(first)
+            bisect.insort(reps, m)
+    return out
 
 
 def combine_rows(rows, v: list) -> list:

@@ -377,10 +377,8 @@ class _Program:
         dst = self.array[self._array_of(("y", s))]
         if st.kind == "fwht":
             self.loops.update("ij")
-            if s not in self.in_place:
-                self.loops.add("k")
-                self.lines += [f"for (k = 0; k < {n}; k++) {{", f"    {dst}[k] = {self._stage_input(s, 'k')};", "}"]
-            self.lines += fwht_lines(dst, n, ctype)
+            src = None if s in self.in_place else (lambda idx: self._stage_input(s, idx))   # its first pass reads it
+            self.lines += fwht_lines(dst, n, ctype, src)
             self.ops += n * (n.bit_length() - 1)
             return
         self.loops.update("ij")

@@ -39,26 +39,28 @@ def sparse_index_tables(matrix: np.ndarray, s: int) -> list[str]:
     return [table_decl(f"rp{s}", [str(r) for r in rows], "int"), table_decl(f"ci{s}", [str(c) for c in cols], "int")]
 
 
-def fwht_lines(a: str, n: int, ctype: str) -> list[str]:
-    """The butterfly on array a in place, in passes of up to three levels: each pass loads 2, 4 or 8
-    elements of stride s (the levels done so far), runs its levels in registers and stores them back.
-    The same additions and subtractions on the same operands as `lincomb.fwht` (level h = 1, 2, 4, ...
-    in that order), with a load and a store per element and pass instead of per level."""
+def fwht_lines(a: str, n: int, ctype: str, src=None) -> list[str]:
+    """The butterfly into array a, in passes of up to three levels: each pass loads 2, 4 or 8 elements of
+    stride s (the levels done so far), runs its levels in registers and stores them into a. The same
+    additions and subtractions on the same operands as `lincomb.fwht` (level h = 1, 2, 4, ... in that
+    order), with a load and a store per element and pass instead of per level. `src(index)`: where the
+    first pass loads from (the stage's input, when the transform is not in place), a itself by default."""
     lines = []
     levels, s = n.bit_length() - 1, 1
     while levels > 0:
         r = min(3, levels)
         size = 1 << r
         lines += [f"for (i = 0; i < {n}; i = i + {size * s}) {{", f"    for (j = i; j < (i + {s}); j++) {{"]
-        names = [f"{a}[j + {m * s}]" if m else f"{a}[j]" for m in range(size)]
-        body = [f"const {ctype} b0_{m} = {names[m]};" for m in range(size)]
+        index = [f"j + {m * s}" if m else "j" for m in range(size)]
+        load = src if src is not None and s == 1 else (lambda idx: f"{a}[{idx}]")
+        body = [f"const {ctype} b0_{m} = {load(index[m])};" for m in range(size)]
         for level in range(r):
             h = 1 << level
             for m in range(size):
                 lo = m & ~h
                 op = "+" if m == lo else "-"
                 body.append(f"const {ctype} b{level + 1}_{m} = b{level}_{lo} {op} b{level}_{lo + h};")
-        body += [f"{names[m]} = b{r}_{m};" for m in range(size)]
+        body += [f"{a}[{index[m]}] = b{r}_{m};" for m in range(size)]
         lines += [*("        " + b for b in body), "    }", "}"]
         levels -= r
         s *= size

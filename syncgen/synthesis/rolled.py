@@ -15,7 +15,8 @@ on-the-fly simplification off so that every operation of the loops is an operati
 from __future__ import annotations
 
 from contextlib import contextmanager, nullcontext
-from dataclasses import dataclass
+import functools
+from dataclasses import dataclass, field
 
 import casadi as ca
 
@@ -66,6 +67,7 @@ class Template:
     inputs: list
     outputs: list
     builder: staged.Builder | None = None          # None: a kernel without stages (the estimator)
+    _walked: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def of(cls, fun: ca.Function) -> "Template":
@@ -80,17 +82,20 @@ class Template:
     def params(self) -> list:
         return self.builder.params if self.builder is not None else []
 
+    @functools.cached_property
     def function(self) -> ca.Function:
         return ca.Function("template", [*self.inputs, *(s.y for s in self.stages), *(p for p, _ in self.params)],
                            [*self.outputs, *(s.v for s in self.stages)])
 
     def walk(self, n: int) -> tuple[ca.Function, list[Val], list[Store]]:
-        fun = self.function()
-        return (fun, *walk(fun, n, len(self.inputs), len(self.outputs), self.stages))
+        """`walk` of the template function for n axes, once (the reference and the loops read the same)."""
+        if self._walked.get(n) is None:
+            self._walked[n] = walk(self.function, n, len(self.inputs), len(self.outputs), self.stages)
+        return (self.function, *self._walked[n])
 
-    def reference(self) -> list[ca.SX]:
+    def reference(self, n: int) -> list[ca.SX]:
         """The named outputs with the stages evaluated and the tables' values in (see the docstring)."""
-        fun, vals, stores = self.walk(1)
+        fun, vals, stores = self.walk(n)
         n_out = len(self.outputs)
         if not all(fun.sparsity_out(o).is_dense() for o in range(fun.n_out())):
             raise ValueError("a staged law's outputs and stage inputs must be dense vectors")

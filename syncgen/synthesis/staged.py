@@ -20,18 +20,16 @@ order) and the tables' values put in, so the loops and `Design.step` perform the
 
 from __future__ import annotations
 
-import math
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
 
-from .lincomb import fwht
+from .lincomb import fwht, unify_magnitudes
 
 ROLL_FROM = 32          # axes from which the emitter writes loops: below, straight-line code is faster and small
 _DENSE_FILL = 0.5       # a matrix stage with more non-zero entries than this share loops over all of them
-_SNAP = 8 * np.finfo(float).eps   # coefficients of a table this close (relative) share one value
 
 
 @dataclass
@@ -62,7 +60,7 @@ class Builder:
 
     def scaled(self, coef, v) -> ca.SX:
         """coef * v element by element: nothing for all ones, a literal for one value, else a table."""
-        coef = _unify(np.asarray(coef, dtype=float))
+        coef = unify_magnitudes(np.asarray(coef, dtype=float))
         if np.all(coef == 1.0):
             return v
         if np.all(coef == coef[0]):
@@ -93,21 +91,6 @@ class Builder:
     def total(self, v) -> ca.SX:
         """v_0 + v_1 + ... in index order, a stage of its own (a scalar)."""
         return self._stage("sum", v)
-
-
-def _unify(coef: np.ndarray) -> np.ndarray:
-    """coef with entries whose magnitudes agree to a few units in the last place (a numerically computed
-    inverse's) given one value, so that a table of one magnitude becomes a literal or a sign table."""
-    reps: list[float] = []
-    out = coef.copy()
-    for i, c in enumerate(coef):
-        if c != 0:
-            rep = next((r for r in reps if abs(abs(c) - r) <= _SNAP * r), None)
-            if rep is None:
-                reps.append(abs(float(c)))
-            else:
-                out[i] = math.copysign(rep, c)
-    return out
 
 
 def evaluate(stage: Stage, v: list) -> list:

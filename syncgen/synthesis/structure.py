@@ -33,7 +33,6 @@ The SX the plans build (linear combinations, the transform) is written by `linco
 
 from __future__ import annotations
 
-import bisect
 import itertools
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -44,11 +43,10 @@ import casadi as ca
 import numpy as np
 
 from . import staged
-from .lincomb import combine_rows, hadamard_cost, hadamard_rows, lincomb_cost
+from .lincomb import SNAP as _SNAP, combine_rows, hadamard_cost, hadamard_rows, lincomb_cost, unify_magnitudes
 
 TOL = 1e-12          # accepted reconstruction error, relative to the largest entry of the row
 AMPLIFICATION = 4.0  # accepted growth of the rounding-error bound over the dense product's
-_SNAP = 8 * np.finfo(float).eps   # coefficients this close (relative) to a "nice" value take it
 
 
 # ---------------------------------------------------------------------------------------- helpers
@@ -110,31 +108,9 @@ class Plan:
     build: Callable[[list], list]
 
 
-def _unify_magnitudes(M: np.ndarray) -> np.ndarray:
-    """M with entries whose magnitudes agree to a few units in the last place (the rounding of an
-    inverse computed numerically, say) replaced by one representative, so that they share a product.
-    The representative is the first magnitude seen (row by row) within _SNAP of the entry; the ones
-    seen so far are kept sorted, so that only the neighbours of a magnitude are compared (a dense
-    256 x 256 inverse has 65536 distinct magnitudes)."""
-    reps: list[float] = []            # sorted magnitudes seen
-    first: dict[float, int] = {}      # magnitude -> order of first appearance
-    out = M.copy()
-    for idx in zip(*np.nonzero(M)):
-        m = abs(float(M[idx]))
-        lo = bisect.bisect_left(reps, m * (1 - 2 * _SNAP))
-        hi = bisect.bisect_right(reps, m * (1 + 2 * _SNAP))
-        near = [r for r in reps[lo:hi] if abs(m - r) <= _SNAP * r]
-        if near:
-            out[idx] = np.copysign(min(near, key=first.__getitem__), M[idx])
-        else:
-            first[m] = len(first)
-            bisect.insort(reps, m)
-    return out
-
-
 def _general(M: np.ndarray) -> Plan:
     """Per row the non-zero entries only, equal magnitudes sharing a product (`zero`, `diagonal`, `general`)."""
-    M = _unify_magnitudes(M)
+    M = unify_magnitudes(M)
     rows = [[(float(M[i, j]), j) for j in range(M.shape[1]) if M[i, j] != 0] for i in range(M.shape[0])]
     cost = sum(lincomb_cost([c for c, _ in row]) for row in rows)
     nnz = sum(len(r) for r in rows)
