@@ -112,19 +112,58 @@ def test_every_law_rolls_and_is_the_design_bit_for_bit(law, tmp_path):
     _assert_c_is_the_step(d, tmp_path)
 
 
-def test_a_dense_coupling_matrix_is_a_loop_over_a_table(tmp_path):
-    rng = np.random.default_rng(5)
-    T = np.eye(32) * 8 + rng.uniform(-0.5, 0.5, (32, 32))
+def _dense_coupling(mode: str) -> str:
+    T = np.eye(32) * 8 + np.random.default_rng(8).uniform(-0.5, 0.5, (32, 32))
     rows = "[" + ", ".join("[" + ", ".join(f"{v:.3f}" for v in row) + "]" for row in T) + "]"
-    d = _design(spec_text(32, f"coupling: {{mode: coupled_control, matrix: {rows}, lambda: 0.8}}"))
+    extra = {"coupled_error": ", alpha: 0.05", "coupled_control": ", lambda: 0.8"}.get(mode, "")
+    return f"coupling: {{mode: {mode}, matrix: {rows}{extra}}}"
+
+
+def test_a_dense_coupling_matrix_and_its_inverse_are_one_table_of_lu_factors(tmp_path):
+    """T e and lambda T^-1 f_s: the triangular products and substitutions over one 32 x 32 table (the packed
+    LU factors), bit for bit the design."""
+    d = _design(spec_text(32, _dense_coupling("coupled_control")))
     assert _rolled(d)
-    assert re.search(r"for \(j = 0; j < 32; j\+\+\)", d.kernel.body), "the dense product as a loop"
+    body = d.kernel.body
+    assert re.findall(r"static const many_real (m\d+)\[(\d+)\]", body) == [("m0", "1024")], "one n x n table"
+    for loop in (r"for \(j = i; j < 32; j\+\+\)", r"for \(i = 31; i > 0; i--\)",         # U v, then L (U v)
+                 r"for \(j = 0; j < i; j\+\+\)", r"for \(i = 31; i >= 0; i--\)"):        # forward, back
+        assert re.search(loop, body), loop
+    assert "/ m0[(i * 32) + i]" in body, "the back substitution divides by U's diagonal"
     _assert_c_is_the_step(d, tmp_path)
 
 
-def test_the_loops_and_the_straight_line_construction_are_one_law():
-    """Staged and straight-line designs of the same spec: the same torques and next states, to rounding."""
-    text = spec_text(32, MODES["coupled_control_difference"], LAWS["finite_time"])
+@pytest.mark.parametrize("mode", ["coupled_error", "sync"])
+def test_a_dense_g_and_its_inverse_share_the_lu_factors(mode, tmp_path):
+    """Configuration modes: sigma (G), tau = A_n G^-1 f_z and f_applied = G A_n^-1 (tau - tauhat), one table."""
+    d = _design(spec_text(32, _dense_coupling(mode)))
+    assert _rolled(d)
+    assert re.findall(r"static const many_real (m\d+)\[(\d+)\]", d.kernel.body) == [("m0", "1024")]
+    _assert_c_is_the_step(d, tmp_path)
+
+
+def test_lu_factors_reproduce_the_matrix_and_solve_it():
+    """P L U = B with partial pivoting, on a matrix that needs row exchanges; a singular B has none."""
+    rng = np.random.default_rng(3)
+    B = rng.uniform(-1, 1, (12, 12))
+    B[0, 0] = 0.0
+    lu = staged.factor(B)
+    L = np.tril(lu.packed, -1) + np.eye(12)
+    U = np.triu(lu.packed)
+    assert list(lu.p) != list(range(12))
+    assert np.allclose((L @ U), B[list(lu.p)], rtol=0, atol=1e-13)
+    assert np.all(np.abs(np.tril(lu.packed, -1)) <= 1.0)          # the pivots are the column maxima
+    B[3] = B[5]
+    assert staged.factor(B) is None
+
+
+@pytest.mark.parametrize("coupling", [MODES["coupled_control_difference"], _dense_coupling("coupled_control"),
+                                      _dense_coupling("coupled_error")],
+                         ids=["common_difference", "dense_coupled_control", "dense_coupled_error"])
+def test_the_loops_and_the_straight_line_construction_are_one_law(coupling):
+    """Staged and straight-line designs of the same spec: the same torques and next states, to rounding
+    (a dense T: LU substitutions against the product with numpy's inverse)."""
+    text = spec_text(32, coupling, LAWS["finite_time"])
     rolled = _design(text)
     with staged.straight():
         straight = _design(text)
@@ -182,12 +221,13 @@ def test_the_estimator_of_a_sensors_section_rolls_too(tmp_path):
 def rolled_float_builds(tmp_path_factory):
     """Float builds of 32 axes as loops, one per kind of stage: the transform with reversals and the sum
     (coupled error, Hadamard), matrices over their non-zero entries and over all (common difference: T
-    and its dense inverse), and the estimator's loops."""
+    and its dense inverse), the estimator's loops, and a dense T's LU substitutions."""
     extra = "sensors: {counts_per_rev: 131072, counter_bits: 32, estimator: {type: observer, bandwidth: 600}}"
     texts = {"had": spec_text(32, MODES["coupled_error"], real="float"),
              "diff": spec_text(32, MODES["coupled_control_difference"], real="float"),
              "counts": spec_text(32, MODES["coupled_error_difference"], real="float", extra=extra).replace(
-                 "disturbance_observer: {gain: 2500}\n", "")}
+                 "disturbance_observer: {gain: 2500}\n", ""),
+             "lu": spec_text(32, _dense_coupling("coupled_control"), real="float")}
     builds = []
     for key, text in texts.items():
         d = _design(text.replace("name: many", f"name: many_{key}"))
@@ -218,11 +258,20 @@ def test_the_loops_are_misra_clean_and_promote_nothing_to_double(rolled_float_bu
 
 def test_gcc_clang_and_tcc_agree_bit_for_bit_on_the_loops(rolled_float_builds, tmp_path):
     """The closed-loop driver of tests/embedded (every torque printed as its IEEE bits) on the loops."""
-    for build_dir, name in rolled_float_builds[:2]:
+    for build_dir, name in [b for b in rolled_float_builds if not b[1].endswith("counts")]:
         outputs = {cc: harness.run_host(harness.build_host(build_dir, name, tmp_path / f"{name}-{cc}", cc=cc))
                    for cc in ("gcc", "clang", "tcc")}
         assert len(outputs["gcc"].splitlines()) > 100
         assert outputs["clang"] == outputs["gcc"] and outputs["tcc"] == outputs["gcc"]
+
+
+def test_the_float_lu_substitutions_are_within_the_roundoff_bound(rolled_float_builds):
+    """verify's equivalence checks (the C in float against the design in double, within the running error
+    bound of the design's graph) on the dense T's build."""
+    build_dir, name = next(b for b in rolled_float_builds if b[1].endswith("_lu"))
+    d = _design(spec_text(32, _dense_coupling("coupled_control"), real="float").replace("name: many", f"name: {name}"))
+    checks = equivalence.equivalence(d, build_dir)
+    assert checks and all(c.passed for c in checks), [c for c in checks if not c.passed]
 
 
 def test_the_32_roll_web_line_example_is_loops_equivalent_and_tracks(tmp_path):

@@ -224,9 +224,8 @@ def _coupled_control_torque(spec: Spec, T: np.ndarray, main: _LoopSX, inp: _Inpu
     """tau = sat(A en f_q + A lambda T^-1 f_s + tauhat) and both observers' updates:
     (tau, x_next parts, the unsaturated torques, the sync loop)."""
     lam = spec.coupling.lam
-    Tinv = np.linalg.inv(T)
     sync = _LoopSX(spec.sync, T, err.e, err.de, *inp.state("sync"), spec.sample_time)
-    sync_acc = structure.apply(lam * Tinv, sync.f)                 # lambda T^-1 f_s, an acceleration
+    sync_acc = structure.apply_inverse(T, sync.f, lam)              # lambda T^-1 f_s, an acceleration
     tau, unsaturated = _saturate(A * (inp.en * main.f) + A * sync_acc + tauhat, limits)
     f_main_applied = (tau - tauhat) / A - sync_acc          # saturation is charged to the tracking loop
     if spec.coupling.formulation == "paper":
@@ -255,9 +254,9 @@ def _configuration_torque(a: np.ndarray, mats: Matrices, main: _LoopSX, inp: _In
                           limits: list) -> tuple[ca.SX, list[ca.SX], ca.SX]:
     """tau = sat(en A_n G^-1 f_z + tauhat) and the observer update fed the applied f_z:
     (tau, x_next parts, the unsaturated torques)."""
-    M = np.diag(a) @ mats.G_inv                                  # tau_con = A_n G^-1 f_z
-    tau, unsaturated = _saturate(inp.en * structure.apply(M, main.f) + tauhat, limits)
-    f_applied = structure.apply(mats.G @ np.diag(1.0 / a), tau - tauhat)
+    tau_con = structure.apply_inverse(mats.G, main.f, a, mats.G_inv)      # A_n G^-1 f_z
+    tau, unsaturated = _saturate(inp.en * tau_con + tauhat, limits)
+    f_applied = structure.apply(mats.G, tau - tauhat, cols=1.0 / a)
     return tau, [main.next_state(f_applied)], unsaturated
 
 

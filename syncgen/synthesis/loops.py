@@ -21,7 +21,7 @@ import numpy as np
 
 from ..emit.ctext import real_literal
 from .cemit import _ARITH, _COMMUTATIVE, _REUSED, Kernel, _expression
-from .loopstages import NotRollable, Tables, affine, element, fwht_lines, matrix_lines, sparse_index_tables
+from .loopstages import NotRollable, Tables, affine, element, fwht_lines, lu_lines, matrix_lines, sparse_index_tables
 from .rolled import MIXED, Store, Template, Val
 
 
@@ -216,7 +216,7 @@ class _Program:
                 span[0], span[1] = min(span[0], t), max(span[1], t)
 
         for s, st in enumerate(self.stages):
-            if st.kind in ("fwht", "matrix"):
+            if st.kind not in ("reverse", "sum"):
                 use(("y", s), 2 * s + 1)
             if s in self.alias:
                 if self.alias[s][0] == "y":
@@ -260,6 +260,8 @@ class _Program:
         s = d[1]
         if self.stages[s].kind == "reverse":
             return self._stage_input(s, f"{self.n - 1} - {idx}" if " " not in idx else f"{self.n - 1} - ({idx})")
+        if self.stages[s].kind == "lu_product":
+            idx = f"qi{s}[{idx}]"                   # y[p[i]] = (L U v)[i]
         return f"{self.array[self._array_of(d)]}[{idx}]"
 
     def _stage_input(self, s: int, idx: str) -> str:
@@ -382,12 +384,17 @@ class _Program:
             self.ops += n * (n.bit_length() - 1)
             return
         self.loops.update("ij")
-        if st.dense:
-            table = self.tables.table(st.matrix.ravel(), prefix="m")
+        src = lambda idx: self._stage_input(s, idx)          # noqa: E731
+        if st.factor is not None:
+            lines, ops, perm = lu_lines(st.kind, st.factor, s, self.tables.table(st.factor.packed.ravel(), prefix="m"),
+                                        dst, src, ctype, zero)
+            self.tables.decls.append(perm)
         else:
-            table = self.tables.table(st.matrix[st.matrix != 0], prefix="m")
-            self.tables.decls += sparse_index_tables(st.matrix, s)
-        lines, ops = matrix_lines(st.matrix, st.dense, s, table, dst, lambda idx: self._stage_input(s, idx),
-                                  ctype, zero)
+            if st.dense:
+                table = self.tables.table(st.matrix.ravel(), prefix="m")
+            else:
+                table = self.tables.table(st.matrix[st.matrix != 0], prefix="m")
+                self.tables.decls += sparse_index_tables(st.matrix, s)
+            lines, ops = matrix_lines(st.matrix, st.dense, s, table, dst, src, ctype, zero)
         self.lines += lines
         self.ops += ops

@@ -30,6 +30,31 @@ def matrix_lines(matrix: np.ndarray, dense: bool, s: int, table: str, dst: str, 
             f"    {dst}[i] = acc;", "}"], ops
 
 
+def lu_lines(kind: str, lu, s: int, table: str, dst: str, src, ctype: str, zero: str) -> tuple[list[str], int, str]:
+    """The LU kinds' C in staged.evaluate's operation order, `table` being the packed factors `lu` row by
+    row. lu_product: dst = L U src, and the consumers read element i of the product at qi<s>[i] (the inverse
+    of p); lu_solve: dst = src at pi<s> (p), then U^-1 L^-1 dst, both substitutions in place. Returns the lines, the
+    operation count and the permutation's table."""
+    n = lu.packed.shape[0]
+
+    def row(lo: str, hi: str, op: str, x) -> list[str]:
+        return [f"    for (j = {lo}; j < {hi}; j++) {{", f"        acc = acc {op} ({table}[(i * {n}) + j] * {x('j')});",
+                "    }"]
+    own = lambda idx: f"{dst}[{idx}]"                   # noqa: E731
+    if kind == "lu_product":
+        lines = [f"for (i = 0; i < {n}; i++) {{", f"    {ctype} acc = {zero};", *row("i", str(n), "+", src),
+                 f"    {dst}[i] = acc;", "}",
+                 f"for (i = {n - 1}; i > 0; i--) {{", f"    {ctype} acc = {dst}[i];", *row("0", "i", "+", own),
+                 f"    {dst}[i] = acc;", "}"]
+        return lines, 2 * n * n, table_decl(f"qi{s}", [str(int(i)) for i in np.argsort(lu.p)], "int")
+    lines = [f"for (i = 0; i < {n}; i++) {{", f"    {dst}[i] = {src(f'pi{s}[i]')};", "}",
+             f"for (i = 1; i < {n}; i++) {{", f"    {ctype} acc = {dst}[i];", *row("0", "i", "-", own),
+             f"    {dst}[i] = acc;", "}",
+             f"for (i = {n - 1}; i >= 0; i--) {{", f"    {ctype} acc = {dst}[i];", *row("i + 1", str(n), "-", own),
+             f"    {dst}[i] = acc / {table}[(i * {n}) + i];", "}"]
+    return lines, 2 * n * (n - 1) + n, table_decl(f"pi{s}", [str(i) for i in lu.p], "int")
+
+
 def sparse_index_tables(matrix: np.ndarray, s: int) -> list[str]:
     """The row pointers rp<s> and column indices ci<s> of the matrix's non-zero entries, row by row."""
     rows, cols = [0], []

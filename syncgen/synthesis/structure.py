@@ -336,19 +336,35 @@ def dense():
         _dense_only = previous
 
 
-def apply(M: np.ndarray, v: ca.SX) -> ca.SX:
-    """M @ v for a constant matrix M and an SX column v, structured (see the module docstring)."""
+def apply(M: np.ndarray, v: ca.SX, cols=None) -> ca.SX:
+    """M @ v for a constant matrix M and an SX column v, structured (see the module docstring); with `cols`,
+    M diag(cols) @ v (staged, outside the Hadamard family: the scaling, then the product with M itself)."""
     M = np.atleast_2d(np.asarray(M, dtype=float))
+    full = M if cols is None else M @ np.diag(cols)
     if _dense_only:
-        return ca.DM(M) @ v
+        return ca.DM(full) @ v
     v = ca.SX(v)
     if v.shape != (M.shape[1], 1):
         raise ValueError(f"apply: {M.shape[0]}x{M.shape[1]} matrix times a {v.shape[0]}x{v.shape[1]} vector")
-    elems = [v[k] for k in range(M.shape[1])]
-    chosen = plan(M)
+    chosen = plan(full)
     builder = staged.active()
     if builder is not None and chosen.kind not in ("zero", "diagonal"):     # a product that mixes the axes
-        return builder.product(M, chosen, v)
-    out = chosen.build(elems)
+        if cols is not None and chosen.kind != "hadamard":
+            return builder.product(M, plan(M), builder.scaled(cols, v))
+        return builder.product(full, chosen, v)
+    out = chosen.build([v[k] for k in range(M.shape[1])])
     return ca.vertcat(*out) if out else ca.SX(0, 1)
 
+
+def apply_inverse(B: np.ndarray, v: ca.SX, scale, inverse: np.ndarray | None = None) -> ca.SX:
+    """diag(scale) B^-1 @ v (scale: a number, or one per row), `inverse` being B^-1 as the design computed it
+    (numpy's by default): the product with that matrix; staged, for a dense B outside the Hadamard family,
+    the substitutions with B's LU factors, which the law's products with B then share (staged.Builder)."""
+    inverse = np.linalg.inv(B) if inverse is None else inverse
+    M = scale * inverse if np.ndim(scale) == 0 else np.diag(scale) @ inverse
+    builder = staged.active()
+    if builder is not None and not _dense_only and staged.dense(B) and plan(M).kind == "general":
+        lu = staged.factor(B)
+        if lu is not None:
+            return builder.scaled(np.broadcast_to(np.asarray(scale, dtype=float), (B.shape[0],)).copy(), builder.solve(B, ca.SX(v), lu))
+    return apply(M, v)
