@@ -11,8 +11,9 @@ and .c size at 256 axes, CasADi ratios at n = 4 and 64, and `syncgen verify --sw
 2. x86 float, the same two builds: ns per `sg_step` (gcc -O2 -ffp-contract=off, thread CPU time, 4000 steps a
    repetition, 11 repetitions alternating the two programs; the ratio is the median of the paired ratios).
 3. `syncgen build` wall time (the whole command: design, emission, footprint and QEMU count) and the .c size at
-   n = 256 for every configuration mode with a Hadamard T, and coupled control with a dense T (random entries
-   of two decimals around 8 I, condition number about 500).
+   n = 256 for every configuration mode with a Hadamard T (the task modes take at most 6 axes), and coupled
+   control and coupled error with a dense T (random entries of two decimals around 8 I; held as one table of
+   LU factors, staged.py).
 4. benchmarks/run.py --quick and benchmarks/target_timing.py for n = 4 and 64 (CasADi's dense law, b0).
 5. `syncgen verify --sweep 1000 specs/paper4_coupled_error.yaml`, wall time.
 Nothing is asserted: the figures and the targets' verdicts are printed as measured.
@@ -122,11 +123,11 @@ def loops_against_straight(tmp: Path, sizes: list[int]) -> None:
           "code (x86 and target).\n")
 
 
-def _dense_spec(n: int) -> str:
+def _dense_spec(n: int, mode: str = "coupled_control") -> str:
     rng = np.random.default_rng(1)
     T = np.eye(n) * 8 + rng.uniform(-1, 1, (n, n)).round(2)
     rows = "[" + ", ".join("[" + ", ".join(f"{v:g}" for v in row) + "]" for row in T) + "]"
-    return spec_text(n, "coupled_control", "float").replace("matrix: hadamard", f"matrix: {rows}")
+    return spec_text(n, mode, "float").replace("matrix: hadamard", f"matrix: {rows}")
 
 
 def build_times(tmp: Path, n: int = 256) -> None:
@@ -138,7 +139,7 @@ def build_times(tmp: Path, n: int = 256) -> None:
                 ("sync", spec_text(n, "coupled_error", "float").replace(hadamard, "coupling: {mode: sync, matrix: hadamard}")),
                 ("coupled_error", spec_text(n, "coupled_error", "float")),
                 ("coupled_control", spec_text(n, "coupled_control", "float"))]
-    variants.append(("coupled_control, dense T", _dense_spec(n)))
+    variants += [("coupled_control, dense T", _dense_spec(n)), ("coupled_error, dense T", _dense_spec(n, "coupled_error"))]
     for label, text in variants:
         d = tmp / f"build_{label.replace(', ', '_').replace(' ', '_')}"
         d.mkdir()
@@ -151,8 +152,8 @@ def build_times(tmp: Path, n: int = 256) -> None:
             continue
         ops = proc.stdout.splitlines()[1].split(":")[1].split(" arithmetic")[0].strip()
         print(f"| {label} | {wall:.1f} | {(d / 'out' / 'sg' / 'sg.c').stat().st_size} | {ops} |", flush=True)
-    print("\nTargets: <= 10 s with a Hadamard T in every mode, <= 60 s with a dense T in coupled control, a .c "
-          "under 1 MB.\n")
+    print("\nTargets: <= 10 s with a Hadamard T in every mode (the configuration modes: the task modes take at most "
+          "6 axes), <= 60 s with a dense T in coupled control, a .c under 1 MB.\n")
 
 
 def casadi_ratios(tmp: Path) -> None:

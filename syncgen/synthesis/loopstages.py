@@ -102,14 +102,15 @@ def affine(column) -> tuple[int, int]:
 
 
 def table_decl(name: str, items: list[str], ctype: str) -> str:
-    """`static const ctype name[len] = { ... };`, wrapped at about 100 columns."""
+    """`static const ctype name[len] = { ... };`, wrapped at about 100 columns, the items separated by a comma
+    alone (a dense 256 x 256 table: 65536 of them)."""
     rows, row = [], ""
     for item in items:
-        if row and len(row) + len(item) + 2 > 96:
+        if row and len(row) + len(item) + 1 > 96:
             rows.append(row + ",")
             row = item
         else:
-            row = item if not row else f"{row}, {item}"
+            row = item if not row else f"{row},{item}"
     rows.append(row)
     body = "\n".join("    " + r for r in rows)
     return f"static const {ctype} {name}[{len(items)}] = {{\n{body}\n}};"
