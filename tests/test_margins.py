@@ -288,3 +288,4 @@ def test_the_batched_response_and_the_disk_margins_are_python_controls():
     _, dgm, dpm = control.disk_margins(L, omega)
     ours_gm, ours_pm = M.disk_margins(ours)
     assert ours_gm == pytest.approx(dgm, rel=1e-9) and ours_pm == pytest.approx(dpm, rel=1e-9)
+

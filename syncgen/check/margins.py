@@ -20,6 +20,7 @@ The delay margin is PM / omega_c at every gain crossover, the smallest.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -70,19 +71,52 @@ def judged(spec: Spec) -> bool:
     return spec.control.law.type is Law.LINEAR and (spec.sync is None or spec.sync.law.type is Law.LINEAR)
 
 
-def broken_loop(d: Design, b: np.ndarray, c: np.ndarray, inertia_scale=None):
-    """(A, B, C, D) of the certificate's loop broken at the torque direction b, read back along c. `inertia_scale`:
-    the plant, as certify.plant_model takes it (None, an inertia scale, or the compliant plant)."""
+@dataclass(frozen=True)
+class Linearized:
+    """The certificate's loop at one plant, linearized once for all the directions it is broken at: the next
+    state z' = Fz z + Fv v, v the torque applied to the plant, and the controller's torque K z (z: plant,
+    sensors, controller; certify.closed_loop_matrix's state), with the certificate's own closed-loop matrix."""
+    Fz: np.ndarray
+    Fv: np.ndarray
+    K: np.ndarray
+    certificate: np.ndarray
+
+    def broken(self, b: np.ndarray, c: np.ndarray):
+        """(A, B, C, D) of the loop broken at the torque direction b, read back along c: v = tau_c + b (u - y),
+        y = c^T tau_c, so A = Fz + Fv (I - b c^T) K, B = Fv b, C = c^T K, D = 0."""
+        beta, gamma = self.Fv @ np.asarray(b, dtype=float), np.asarray(c, dtype=float) @ self.K
+        return self.closed - np.outer(beta, gamma), beta[:, None], gamma[None, :], np.zeros((1, 1))
+
+    @functools.cached_property
+    def closed(self) -> np.ndarray:
+        """The loop closed, A + B C for every direction: Fz + Fv K."""
+        return self.Fz + self.Fv @ self.K
+
+    @functools.cached_property
+    def poles(self) -> np.ndarray:
+        """The closed loop's poles, every direction's (A + B C = `closed`)."""
+        return np.linalg.eigvals(self.closed)
+
+
+def linearize(d: Design, inertia_scale=None) -> Linearized:
+    """`inertia_scale`: the plant, as certify.plant_model takes it (None, an inertia scale, or the compliant
+    plant). The plants are linear in the torque, so the point v is taken at does not matter (tau_c at rest)."""
     p, q, w, advance, p0 = plant_model(d, inertia_scale)
     tau_c, x, xn, sensor, sensor_next, sensor0 = controller(d, q, w)
-    u = ca.SX.sym("u")
-    y = ca.mtimes(ca.DM(c).T, tau_c)
+    v = ca.SX.sym("v", d.spec.n)
     z = ca.vertcat(p, *sensor, x)
-    z_next = ca.vertcat(advance(tau_c + ca.DM(b) * (u - y)), *sensor_next, xn)
-    f = ca.Function("broken_loop", [z, u], [ca.jacobian(z_next, z), ca.jacobian(z_next, u),
-                                            ca.jacobian(y, z), ca.jacobian(y, u)])
+    z_next = ca.vertcat(advance(v), *sensor_next, xn)
+    f = ca.Function("linearized", [z, v], [ca.jacobian(z_next, z), ca.jacobian(z_next, v), ca.jacobian(tau_c, z),
+                                           tau_c])
     z0 = np.concatenate([p0, *sensor0, np.zeros(d.n_states)])
-    return tuple(np.array(m) for m in f(z0, 0.0))
+    v0 = np.array(f(z0, np.zeros(d.spec.n))[3]).ravel()
+    Fz, Fv, K, _ = (np.array(m) for m in f(z0, v0))
+    return Linearized(Fz, Fv, K, closed_loop_matrix(d, inertia_scale))
+
+
+def broken_loop(d: Design, b: np.ndarray, c: np.ndarray, inertia_scale=None):
+    """(A, B, C, D) of the certificate's loop broken at the torque direction b, read back along c (Linearized.broken)."""
+    return linearize(d, inertia_scale).broken(b, c)
 
 
 def directions(d: Design) -> list[tuple[str, str, np.ndarray, np.ndarray]]:
@@ -128,10 +162,10 @@ def closure_error(closed: np.ndarray, certificate: np.ndarray) -> float:
     return float(worst)
 
 
-def _grid(A_closed: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np.ndarray:
+def _grid(poles: np.ndarray, ts: float, frequencies: int = FREQUENCIES) -> np.ndarray:
     """Log frequency grid from well below the slowest closed-loop pole to the Nyquist frequency."""
     nyquist = math.pi / ts
-    rates = [abs(np.log(complex(z))) / ts for z in np.linalg.eigvals(A_closed) if abs(z) > 0]
+    rates = [abs(np.log(complex(z))) / ts for z in poles if abs(z) > 0]
     slowest = min([r for r in rates if r > 0] or [nyquist * 1e-4])
     low = min(slowest * OMEGA_LOW_FACTOR, nyquist * 1e-6)
     return np.logspace(math.log10(low), math.log10(nyquist), frequencies)
@@ -142,7 +176,9 @@ def response(A: np.ndarray, B: np.ndarray, C: np.ndarray, D: np.ndarray, z: np.n
     A = Q T Q^H: (z I - T) y = Q^H r by back substitution, every frequency at once, n^2/2 operations per
     frequency instead of an LU solve's n^3/3 (python-control's evaluation solves one frequency at a time).
     One step of iterative refinement (the residual of x = Q y in A's own coordinates, solved again) brings
-    it to the accuracy of an LU solve near the integrators' poles, where the plain solve loses ~1e-9."""
+    it to the accuracy of an LU solve near the integrators' poles, where the plain solve loses ~1e-9.
+    (One Schur form of the closed loop for every direction, by Sherman-Morrison, was tried: it loses all
+    accuracy where |L| exceeds about 1e6, 1 + gamma^T R beta being then a difference of nearly equal terms.)"""
     T, Q = scipy.linalg.schur(A.astype(complex), output="complex")
     QH = Q.conj().T
     bz = np.broadcast_to(B.astype(complex), (len(A), len(z)))
@@ -190,14 +226,20 @@ def crossover_margins(pms, wgcs) -> tuple[float, float | None, float]:
 
 
 def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_scale=None,
-                 frequencies: int = FREQUENCIES) -> LoopMargins:
+                 frequencies: int = FREQUENCIES, lin: Linearized | None = None) -> LoopMargins:
+    """One loop's margins; `lin`: the plant's linearization when the caller has it (`margins`: one per plant)."""
     import control          # here: python-control imports matplotlib, which `syncgen build` must not touch
 
     ts = d.spec.sample_time
-    A, B, C, D = broken_loop(d, b, c, inertia_scale)
+    if lin is None:
+        A, B, C, D = broken_loop(d, b, c, inertia_scale)
+        certificate = closed_loop_matrix(d, inertia_scale)
+    else:
+        (A, B, C, D), certificate = lin.broken(b, c), lin.certificate
     closed = A + B @ C / (1.0 - D[0, 0])             # u = y
-    closure = closure_error(closed, closed_loop_matrix(d, inertia_scale))
-    omega = _grid(closed, ts, frequencies)
+    closure = closure_error(closed, certificate)
+    poles = np.linalg.eigvals(closed) if lin is None else lin.poles
+    omega = _grid(poles, ts, frequencies)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")        # the grid's last point is the Nyquist frequency itself
         resp = -response(A, B, C, D, np.exp(1j * omega * ts))
@@ -220,7 +262,7 @@ def loop_margins(d: Design, name: str, where: str, b, c, plant: str, inertia_sca
     i = int(np.argmax(S))
     return LoopMargins(name, where, plant, ts, gm_db, lgm_db, None if w_pc is None else float(w_pc), pm, w_gc,
                        delay, float(S[i]), float(omega[i]), float(dgm), float(dpm), closure, omega, resp,
-                       float(max(abs(np.linalg.eigvals(closed)))))
+                       float(max(abs(poles))))
 
 
 def plants(spec: Spec) -> list[tuple[str, object]]:
@@ -238,5 +280,8 @@ def plants(spec: Spec) -> list[tuple[str, object]]:
 
 def margins(d: Design) -> list[LoopMargins]:
     """Every loop's margins, at the nominal plant and (when the simulation scales the inertia) the simulated."""
-    return [loop_margins(d, name, where, b, c, plant, scale)
-            for plant, scale in plants(d.spec) for name, where, b, c in directions(d)]
+    out = []
+    for plant, scale in plants(d.spec):
+        lin = linearize(d, scale)
+        out += [loop_margins(d, name, where, b, c, plant, scale, lin=lin) for name, where, b, c in directions(d)]
+    return out
