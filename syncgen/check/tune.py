@@ -102,9 +102,11 @@ def _margin_slack(d: Design) -> tuple[bool, tuple[str, float], str]:
     threshold, what falls short)."""
     acc = d.spec.acceptance
     worst, short = ("", math.inf), ""
+    lins = {plant: margins.linearize(d, scale) for plant, scale in margins.plants(d.spec)}
     for (name, where, b, c), (plant, scale) in itertools.product(margins.directions(d)[:d.spec.n],
                                                                  margins.plants(d.spec)):
-        m = margins.loop_margins(d, name, where, b, c, plant, scale, frequencies=SCREEN_FREQUENCIES)
+        m = margins.loop_margins(d, name, where, b, c, plant, scale, frequencies=SCREEN_FREQUENCIES,
+                                 lin=lins[plant])
         for _, figure, ratio, _ in headroom(m, acc):
             if ratio < worst[1]:
                 worst = (f"{name} {figure}", ratio)
