@@ -114,7 +114,7 @@ def verify(spec: Path, as_json: bool, sweep: int, seed: int | None, scheduler: s
     s = _run(as_json, lambda: load(spec))
     options = {"sweep": sweep, "seed": seed, "scheduler": scheduler, "plot_dir": plot_dir}
     if sweep and not as_json:
-        with click.progressbar(length=sweep, label="sweep", file=sys.stderr) as bar:
+        with click.progressbar(length=sweep, label=f"sweep: {sweep} runs", file=sys.stderr) as bar:
             report = _run(as_json, lambda: api.verify(s, progress=bar.update, **options))
     else:
         report = _run(as_json, lambda: api.verify(s, **options))
@@ -161,7 +161,7 @@ def report(spec: Path, out_path: Path, sweep: int, seed: int | None) -> None:
     plots, the sweep, the generated C API. Exit 0 when written, whatever the verdicts."""
     s = _run(False, lambda: load(spec))
     if sweep:
-        with click.progressbar(length=sweep, label="sweep", file=sys.stderr) as bar:
+        with click.progressbar(length=sweep, label=f"sweep: {sweep} runs", file=sys.stderr) as bar:
             path, checks = _run(False, lambda: api.report(s, out_path, sweep=sweep, seed=seed, progress=bar.update))
     else:
         path, checks = _run(False, lambda: api.report(s, out_path, seed=seed))
