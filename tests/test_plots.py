@@ -111,3 +111,21 @@ def test_event_labels_sit_in_a_band_clear_of_traces_legends_and_each_other(drawn
         for ax in fig.axes:       # legends outside the plot area
             if ax.get_legend():
                 assert not _overlaps(ax.get_legend().get_window_extent(renderer), ax.get_window_extent(renderer))
+
+
+def test_many_axes_get_a_colour_map_and_a_legend_that_fits(recwarn):
+    """specs/large/web_line32.yaml, 32 rolls: the curves' colours run along a map (not the ten of the default
+    cycle, repeated), the legends name the first and the last roll and say how many are between (the sync
+    plot has one curve here, max - min), and the constrained layout holds (it warns and gives up when a
+    legend is taller than its panel)."""
+    spec = syncgen.load_spec(SPEC.parent / "large" / "web_line32.yaml")
+    figs = plots.figures(spec, syncgen.simulate(spec))
+    for kind, fig in figs.items():
+        fig.canvas.draw()
+        for ax in fig.axes:
+            texts = [t.get_text() for t in ax.get_legend().get_texts()]
+            assert len(texts) <= 8 and (kind == "sync" or any("30 more" in t for t in texts)), (kind, texts)
+            colours = {tuple(line.get_color()) if not isinstance(line.get_color(), str) else line.get_color()
+                       for line in ax.lines if len(line.get_xdata()) > 2 and line.get_linestyle() == "-"}
+            assert len(colours) >= 30 or kind == "sync", (kind, len(colours))
+    assert not [w for w in recwarn if "constrained_layout" in str(w.message)]

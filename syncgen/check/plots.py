@@ -24,16 +24,36 @@ STEADY_FRACTION = 0.6          # the zoomed error panel shows the last 60% of th
 ZOOM_MARGIN = 1.5              # the zoom's limits: this factor beyond every value the table reports
 LABEL_STAGGER = 0.12           # event labels nearer than this fraction of the time axis go on separate rows
 _SAVE = {"dpi": 120, "format": "png", "metadata": {"Software": None}}
+MANY = 10                      # more curves of one kind than this: colours along a map, the first and last named
 _LEGEND = {"loc": "upper left", "bbox_to_anchor": (1.01, 1.0), "borderaxespad": 0.0, "fontsize": 9}
 
 
-def _figure(rows: int = 1):
+def _figure(rows: int = 1, lines: int = 0):
+    """A figure of `rows` panels; for more than MANY `lines` a line a curve (one per axis, say), their colours run
+    along a sequential colour map in their order instead of repeating the ten of the default cycle."""
+    import matplotlib
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=(10, 3.6 * rows + 0.8), layout="constrained")
     FigureCanvasAgg(fig)
-    return fig, [fig.add_subplot(rows, 1, i + 1) for i in range(rows)]
+    axes = [fig.add_subplot(rows, 1, i + 1) for i in range(rows)]
+    if lines > MANY:
+        for ax in axes:
+            ax.set_prop_cycle(color=list(matplotlib.colormaps["viridis"](np.linspace(0.0, 0.9, lines))))
+    return fig, axes
+
+
+def _label(label: str, k: int, count: int) -> str:
+    """The legend label of curve k of `count`: beyond MANY curves only the first and the last are named
+    (`_more` adds what stands for the others); matplotlib leaves out labels starting with '_'."""
+    return label if count <= MANY or k in (0, count - 1) else "_" + label
+
+
+def _more(ax, count: int, what: str) -> None:
+    """The legend entry for the curves `_label` left unnamed."""
+    if count > MANY:
+        ax.plot([], [], linestyle="none", label=f"... {count - 2} more {what} between them (colour: their order)")
 
 
 def _marks(spec: Spec) -> list[tuple[float, str, str]]:
@@ -105,12 +125,15 @@ def zoom_limits(values: np.ndarray, reported) -> tuple[float, float]:
 
 def _errors(spec: Spec, result: SimResult):
     t, e, m = result.trace.t, result.trace.e, result.metrics
-    fig, (full, zoom) = _figure(2)
+    n = len(m.axes)
+    fig, (full, zoom) = _figure(2, n)
     tail = t >= t[0] + (1 - STEADY_FRACTION) * (t[-1] - t[0])
     for k, a in enumerate(m.axes):
-        label = _with_unit(a.coordinate or a.name, a.unit)
+        label = _label(_with_unit(a.coordinate or a.name, a.unit), k, n)
         full.plot(t, e[:, k], linewidth=1.2, label=label)
         zoom.plot(t[tail], e[tail, k], linewidth=1.0, label=label)
+    for ax in (full, zoom):
+        _more(ax, n, "axes")
     full.set_ylabel(_errors_label(m))
     zoom.set_xlim(t[tail][0], t[-1])
     zoom.set_yscale("symlog", linthresh=_linthresh(e[tail]))   # linear near 0, log beyond
@@ -146,13 +169,14 @@ def _linthresh(e: np.ndarray) -> float:
 
 def _torques(spec: Spec, result: SimResult):
     t, tau = result.trace.t, result.trace.tau
-    fig, (ax,) = _figure()
+    fig, (ax,) = _figure(1, spec.n)
     for k, axis in enumerate(spec.axes):
-        (line,) = ax.plot(t, tau[:, k], linewidth=1.0, label=_with_unit(axis.name, axis.effort_unit))
+        (line,) = ax.plot(t, tau[:, k], linewidth=1.0, label=_label(_with_unit(axis.name, axis.effort_unit), k, spec.n))
         if axis.torque_limit is not None:
             ax.axhline(axis.torque_limit, color=line.get_color(), linestyle="--", linewidth=0.9,
-                       label=f"{axis.name} limit ±{axis.torque_limit:g} {axis.effort_unit}")
+                       label=_label(f"{axis.name} limit ±{axis.torque_limit:g} {axis.effort_unit}", k, spec.n))
             ax.axhline(-axis.torque_limit, color=line.get_color(), linestyle="--", linewidth=0.9)
+    _more(ax, spec.n, "axes")
     unit = _common_unit(ax_.effort_unit for ax_ in spec.axes)
     name = {"N m": "torque tau", "N": "force F"}.get(unit, "effort tau (torque or force)")
     ax.set_ylabel(f"{name} [{unit}]" if unit else f"{name} (units in the legend)")
@@ -162,7 +186,7 @@ def _torques(spec: Spec, result: SimResult):
 def _sync(spec: Spec, result: SimResult):
     t, m = result.trace.t, result.metrics
     sync = m.sync
-    fig, (ax,) = _figure()
+    fig, (ax,) = _figure(1, len(sync.names))
     signals = sync.signals(result.trace.e)
     positive = signals[np.isfinite(signals) & (signals > 0)]
     if positive.size:          # log scale; exact zeros (below the trace's resolution) left out
@@ -170,7 +194,9 @@ def _sync(spec: Spec, result: SimResult):
     for j, (name, unit) in enumerate(zip(sync.names, sync.units)):
         label = name if sync.rows is None else f"|{name}|"
         ax.plot(t, np.where(signals[:, j] > 0, signals[:, j], np.nan), linewidth=1.0,
-                color="tab:purple" if sync.rows is None else None, label=_with_unit(label, unit))
+                color="tab:purple" if sync.rows is None else None,
+                label=_label(_with_unit(label, unit), j, len(sync.names)))
+    _more(ax, len(sync.names), "components")
     limit = spec.acceptance.sync_error_max
     if not sync.names:
         ax.text(0.5, 0.5, f"no synchronization error: mode {spec.coupling.mode.value!r} synchronizes no coordinates"
@@ -192,17 +218,22 @@ def _positions(spec: Spec, result: SimResult):
 
     tr, m = result.trace, result.metrics
     compliant = [k for k in range(spec.n) if spec.simulation.plant.compliant(k)] if tr.q_load is not None else []
-    fig, axes = _figure(2 if compliant else 1)
+    n = len(m.axes)
+    fig, axes = _figure(2 if compliant else 1, n)
     ax = axes[0]
     if compliant:      # the transmission's twist: invisible at the scale of the motion
-        for k in compliant:
+        for j, k in enumerate(compliant):
             axes[1].plot(tr.t, tr.q[:, k] - tr.q_load[:, k], linewidth=1.0,
-                         label=_with_unit(f"{spec.axes[k].name} q - q_load", spec.axes[k].position_unit))
+                         label=_label(_with_unit(f"{spec.axes[k].name} q - q_load", spec.axes[k].position_unit), j,
+                                      len(compliant)))
+        _more(axes[1], len(compliant), "drives")
         axes[1].set_ylabel("twist: the measured side less the load")
     values = tr.e + tr.ref if m.task else tr.q          # h(q) in the task modes
     for k, a in enumerate(m.axes):
-        (line,) = ax.plot(tr.t, values[:, k], linewidth=1.2, label=_with_unit(a.coordinate or a.name, a.unit))
+        (line,) = ax.plot(tr.t, values[:, k], linewidth=1.2, label=_label(_with_unit(a.coordinate or a.name, a.unit),
+                                                                           k, n))
         ax.plot(tr.t, tr.ref[:, k], color=line.get_color(), linestyle="--", linewidth=0.9)
+    _more(ax, n, "axes")
     unit = _common_unit(a.unit for a in m.axes)
     what = "task coordinate h(q)" if m.task else "position q"
     ax.set_ylabel(f"{what} [{unit}]" if unit else f"{what} (units in the legend)")
@@ -217,13 +248,17 @@ def _velocity(spec: Spec, result: SimResult):
     """A sensors build: the true velocity and the controller's estimate from the counts, and the estimate's
     error (the figure noise.velocity_error judges over the last second)."""
     tr = result.trace
-    fig, (ax, err) = _figure(2)
+    n = spec.n
+    fig, (ax, err) = _figure(2, n)
     for k, axis in enumerate(spec.axes):
-        (line,) = ax.plot(tr.t, tr.dq[:, k], linewidth=1.2, label=_with_unit(f"{axis.name} true", axis.velocity_unit))
+        (line,) = ax.plot(tr.t, tr.dq[:, k], linewidth=1.2,
+                          label=_label(_with_unit(f"{axis.name} true", axis.velocity_unit), k, n))
         ax.plot(tr.t, tr.dq_est[:, k], color=line.get_color(), linestyle="--", linewidth=0.9,
-                label=f"{axis.name} estimated")
+                label=_label(f"{axis.name} estimated", k, n))
         err.plot(tr.t, tr.dq_est[:, k] - tr.dq[:, k], color=line.get_color(), linewidth=0.8,
-                 label=_with_unit(f"{axis.name} estimate - true", axis.velocity_unit))
+                 label=_label(_with_unit(f"{axis.name} estimate - true", axis.velocity_unit), k, n))
+    for a in (ax, err):
+        _more(a, n, "axes")
     unit = _common_unit(a.velocity_unit for a in spec.axes)
     ax.set_ylabel(f"velocity [{unit}]" if unit else "velocity (units in the legend)")
     err.set_ylabel(f"estimate error [{unit}]" if unit else "estimate error")
