@@ -100,17 +100,15 @@ class Linearized:
 
 def linearize(d: Design, inertia_scale=None) -> Linearized:
     """`inertia_scale`: the plant, as certify.plant_model takes it (None, an inertia scale, or the compliant
-    plant). The plants are linear in the torque, so the point v is taken at does not matter (tau_c at rest)."""
+    plant). Every plant is linear in the torque v (plant_model's `advance`), so Fz and Fv are taken at v = 0."""
     p, q, w, advance, p0 = plant_model(d, inertia_scale)
     tau_c, x, xn, sensor, sensor_next, sensor0 = controller(d, q, w)
     v = ca.SX.sym("v", d.spec.n)
     z = ca.vertcat(p, *sensor, x)
     z_next = ca.vertcat(advance(v), *sensor_next, xn)
-    f = ca.Function("linearized", [z, v], [ca.jacobian(z_next, z), ca.jacobian(z_next, v), ca.jacobian(tau_c, z),
-                                           tau_c])
+    f = ca.Function("linearized", [z, v], [ca.jacobian(z_next, z), ca.jacobian(z_next, v), ca.jacobian(tau_c, z)])
     z0 = np.concatenate([p0, *sensor0, np.zeros(d.n_states)])
-    v0 = np.array(f(z0, np.zeros(d.spec.n))[3]).ravel()
-    Fz, Fv, K, _ = (np.array(m) for m in f(z0, v0))
+    Fz, Fv, K = (np.array(m) for m in f(z0, np.zeros(d.spec.n)))
     return Linearized(Fz, Fv, K, closed_loop_matrix(d, inertia_scale))
 
 

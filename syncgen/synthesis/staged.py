@@ -88,19 +88,17 @@ class Builder:
     stages: list[Stage] = field(default_factory=list)
     params: list[tuple[ca.SX, np.ndarray]] = field(default_factory=list)   # (symbols, their values)
 
-    def _stage(self, kind: str, v, matrix=None, lu=None) -> ca.SX:
+    def _stage(self, kind: str, v, matrix=None, lu: Factor | None = None) -> ca.SX:
         y = ca.SX.sym(f"stage{len(self.stages)}", 1 if kind == "sum" else v.shape[0])
         self.stages.append(Stage(kind, v, y, matrix, lu))
-        solves = [st for st in self.stages if st.kind == "lu_solve"]
-        for st in self.stages:                      # a dense product with a matrix the law also inverts
-            match = next((sv for sv in solves if st.kind == "matrix" and st.dense
-                          and np.array_equal(st.matrix, sv.matrix)), None)
-            if match is not None:
-                st.kind, st.factor = "lu_product", match.factor
         return y
 
     def solve(self, B: np.ndarray, v, lu: Factor) -> ca.SX:
-        """B^-1 v by B's LU factors `lu` (`factor(B)`); the law's dense products with B then use them too."""
+        """B^-1 v by B's LU factors `lu` (`factor(B)`); the law's dense products with B, those recorded so far
+        and those to come (`product`), use them too."""
+        for st in self.stages:
+            if st.kind == "matrix" and st.dense and np.array_equal(st.matrix, B):
+                st.kind, st.factor = "lu_product", lu
         return self._stage("lu_solve", v, B, lu)
 
     def scaled(self, coef, v) -> ca.SX:
@@ -117,7 +115,9 @@ class Builder:
     def product(self, M: np.ndarray, plan, v) -> ca.SX:
         """M v for a product that mixes the axes, `plan` being structure's cheapest for M."""
         if plan.kind != "hadamard":
-            return self._stage("matrix", v, M)
+            lu = next((st.factor for st in self.stages if st.kind == "lu_solve" and dense(M)
+                       and np.array_equal(st.matrix, M)), None)
+            return self._stage("matrix" if lu is None else "lu_product", v, M, lu)
         dr, rows = plan.build.args                   # the plan evaluates hadamard_rows(dr, rows, v)
         used = sorted({t for row in rows for _, t in row})
         terms = {0: self.scaled(dr, v)}
